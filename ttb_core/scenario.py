@@ -35,6 +35,19 @@ Schema (defaults in brackets)::
     track_bridge:                   (model rigid: ttb_core.track.rigid.RigidTrack)
       irregularity: as above        the rails are rigid: rail y, z = the irregularity at each wheel, rates 0
       (duration_s null: 1 s)
+    track_bridge:                   (model slab-track: ttb_core.track.track_bridge.SlabTrackBridge)
+      bridge: {kind: none}                    plain slab track on rigid ground [default]
+            | {kind: span, span_m [32], start_x_m [0], n_spans [1], youngs_modulus_pa [3.45e10],
+               second_moment_m4 [10.947], lateral_second_moment_m4 [86.216], mass_per_length_kgm [3.6e4]
+               (including the track), n_modes [10] per direction and span, damping_ratio [0.02]}
+            | {kind: paper, cutoff_hz [50], refine [1], damping_ratio [0.02]}   the girder-arch bridge with
+               3 x 24 m approach spans each side, x = 0 at the first approach span, Craig-Bampton reduced
+      track: {SlabTrackParameters field: value}   overrides of the slab-track data [{}] (docs/track.md)
+      window: {front_margin_m [12], rear_margin_m [18], shift_stations [10], cell_stations [5]}
+      inertial_coupling: bool [true];  parallel: bool [false]
+      contact_stiffness_npm: float >= 0 | null   interface Jacobian estimate [null: Hertz of the static loads]
+      irregularity: as above
+      (duration_s null: until the last wheelset is 0.2 s past the bridge; 1 s without a bridge)
     contact:
       model: linear-hertz | kik-piotrowski
       hertz_constant_m_per_n23: float > 0 | null  [null: from the rolling radius]   (linear-hertz)
@@ -81,7 +94,8 @@ def _num(expected, check=None, default=None, required=False, integer=False):
 
 POS = "a number > 0"
 VEHICLE_MODELS = ("vertical-10dof", "multibody-50dof")
-TRACK_MODELS = ("modal-beam", "rigid")
+TRACK_MODELS = ("modal-beam", "rigid", "slab-track")
+BRIDGE_KINDS = ("none", "span", "paper")
 CONTACT_MODELS = ("linear-hertz", "kik-piotrowski")
 IRREGULARITY_KINDS = ("none", "harmonic", "file", "german-low", "german-high")
 SECTION_SPECS: dict[str, dict[str, Field]] = {
@@ -106,7 +120,7 @@ SECTION_SPECS: dict[str, dict[str, Field]] = {
         "front_x_m": _num("a number (m)", None, -10.0),
     },
     "track_bridge": {
-        "model": Field((str,), "one of modal-beam, rigid", lambda v: v in TRACK_MODELS, "modal-beam"),
+        "model": Field((str,), "one of modal-beam, rigid, slab-track", lambda v: v in TRACK_MODELS, "modal-beam"),
         "span_m": _num(f"{POS} (m)", lambda v: v > 0, 32.0),
         "start_x_m": _num("a number (m)", None, 0.0),
         "youngs_modulus_pa": _num(f"{POS} (Pa)", lambda v: v > 0, 3.45e10),
@@ -166,6 +180,65 @@ SECTION_SPECS["contact:kik-piotrowski"] = {
     "rail": Field((str,), "one of CHN60, 60E1", lambda v: v in ("CHN60", "60E1"), "CHN60"),
     "mu": _num(f"{POS} (friction coefficient)", lambda v: v > 0, 0.35),
 }
+SECTION_SPECS["track_bridge:slab-track"] = {
+    "model": SECTION_SPECS["track_bridge"]["model"],
+    "bridge": Field((dict,), "a mapping with 'kind' (none, span or paper)", default={"kind": "none"}),
+    "track": Field((dict,), "a mapping of slab-track parameter overrides", default={}),
+    "window": Field((dict,), "a mapping of moving-window parameters", default={}),
+    "inertial_coupling": Field((bool,), "true or false", default=True),
+    "contact_stiffness_npm": Field((int, float, type(None)), "a number >= 0 (N/m) or null (Hertz of the static loads)",
+                                   lambda v: v is None or v >= 0),
+    "parallel": Field((bool,), "true or false", default=False),
+    "irregularity": SECTION_SPECS["track_bridge"]["irregularity"],
+}
+_BRIDGE_KIND = Field((str,), "one of none, span, paper", lambda v: v in BRIDGE_KINDS, "none")
+SECTION_SPECS["bridge:none"] = {"kind": _BRIDGE_KIND}
+SECTION_SPECS["bridge:span"] = {          # simply supported Euler spans (track_bridge.simple_span_bridge)
+    "kind": _BRIDGE_KIND,
+    "span_m": _num(f"{POS} (m)", lambda v: v > 0, 32.0),
+    "start_x_m": _num("a number (m)", None, 0.0),
+    "n_spans": _num("an integer >= 1", lambda v: v >= 1, 1, integer=True),
+    "youngs_modulus_pa": _num(f"{POS} (Pa)", lambda v: v > 0, 3.45e10),
+    "second_moment_m4": _num(f"{POS} (m^4, vertical bending)", lambda v: v > 0, 10.947),
+    "lateral_second_moment_m4": _num(f"{POS} (m^4, lateral bending)", lambda v: v > 0, 86.216),
+    "mass_per_length_kgm": _num(f"{POS} (kg/m, including the track)", lambda v: v > 0, 3.6e4),
+    "n_modes": _num("an integer >= 1 (per direction and span)", lambda v: v >= 1, 10, integer=True),
+    "damping_ratio": _num("a number in [0, 1)", lambda v: 0 <= v < 1, 0.02),
+}
+SECTION_SPECS["bridge:paper"] = {         # the girder-arch bridge + approach spans, Craig-Bampton reduced
+    "kind": _BRIDGE_KIND,
+    "cutoff_hz": _num(f"{POS} (Hz, highest kept mode)", lambda v: v > 0, 50.0),
+    "refine": _num("an integer >= 1 (mesh refinement factor)", lambda v: v >= 1, 1, integer=True),
+    "damping_ratio": _num("a number in [0, 1)", lambda v: 0 <= v < 1, 0.02),
+}
+SECTION_SPECS["window"] = {
+    "front_margin_m": _num(f"{POS} (m)", lambda v: v > 0, 12.0),
+    "rear_margin_m": _num(f"{POS} (m)", lambda v: v > 0, 18.0),
+    "shift_stations": _num("an integer >= 1, a multiple of cell_stations", lambda v: v >= 1, 10, integer=True),
+    "cell_stations": _num("an integer >= 1", lambda v: v >= 1, 5, integer=True),
+}
+
+
+def _slab_track_spec() -> dict[str, Field]:
+    """Optional overrides of SlabTrackParameters: every number (> 0) and switch except the rail section."""
+    import dataclasses
+    from .track.slab_track import SlabTrackParameters
+    spec = {}
+    for f in dataclasses.fields(SlabTrackParameters):
+        if f.name == "rail":
+            continue
+        d = f.default
+        if isinstance(d, bool):
+            spec[f.name] = Field((bool,), "true or false")
+        elif isinstance(d, int):
+            spec[f.name] = _num("an integer >= 1", lambda v: v >= 1, integer=True)
+        else:
+            spec[f.name] = Field((int, float, type(None)) if d is None else (int, float),
+                                 f"{POS} (SI, unit in the key)" + (" or null" if d is None else ""),
+                                 lambda v: v is None or v > 0)
+    return spec
+
+
 VEHICLE_PARAMETER_SPEC = {k: _num(f"{POS} (SI, unit in the key)", lambda v: v > 0, required=True)
                           for k in VerticalCarParameters.keys()}
 
@@ -270,6 +343,21 @@ def _model_spec(sec: str, values: Any, source: str) -> dict[str, Field]:
     return SECTION_SPECS.get(f"{sec}:{model}", spec)
 
 
+def _check_slab_track(tb: dict, source: str) -> None:
+    """The nested mappings of track_bridge model slab-track: bridge (by kind), track overrides, window."""
+    p = "track_bridge.bridge."
+    br = tb["bridge"]
+    kind = _check_section({k: v for k, v in br.items() if k == "kind"}, {"kind": _BRIDGE_KIND}, source, p)["kind"]
+    tb["bridge"] = _check_section(br, SECTION_SPECS[f"bridge:{kind}"], source, p)
+    given = _check_section(tb["track"], _slab_track_spec(), source, "track_bridge.track.")
+    tb["track"] = {k: v for k, v in given.items() if k in tb["track"]}        # only what the file overrides
+    w = _check_section(tb["window"], SECTION_SPECS["window"], source, "track_bridge.window.")
+    if w["shift_stations"] % w["cell_stations"]:
+        raise ScenarioError(source, "track_bridge.window.shift_stations",
+                            f"= {w['shift_stations']!r} must be a multiple of cell_stations = {w['cell_stations']!r}")
+    tb["window"] = w
+
+
 def validate(raw: Any, source: str, base: Path) -> Scenario:
     """Validate a parsed scenario mapping (``base``: the directory relative paths are taken from)."""
     if raw is None:
@@ -295,6 +383,8 @@ def validate(raw: Any, source: str, base: Path) -> Scenario:
                             f"= {irr['wavelength_max_m']!r} must be greater than wavelength_min_m = "
                             f"{irr['wavelength_min_m']!r}")
     data["track_bridge"]["irregularity"] = irr
+    if data["track_bridge"]["model"] == "slab-track":
+        _check_slab_track(data["track_bridge"], source)
     veh = data["vehicle"]
     params = None                       # VerticalCarParameters of the vertical-10dof model only
     if veh["model"] == "vertical-10dof":

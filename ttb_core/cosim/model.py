@@ -1,7 +1,8 @@
 """Build the three subsystems of a scenario (the same objects serve both runners).
 
 Models: vehicle vertical-10dof (VerticalTrain) | multibody-50dof (MultibodyTrain); track_bridge modal-beam
-(ModalBeamTrack) | rigid (RigidTrack); contact linear-hertz (LinearHertzContact) | kik-piotrowski (KPContact on a
+(ModalBeamTrack) | rigid (RigidTrack) | slab-track (SlabTrackBridge: slab track on no bridge, simple spans or the
+paper's girder-arch bridge, the reduction cached per process); contact linear-hertz (LinearHertzContact) | kik-piotrowski (KPContact on a
 contact table built here, cached per process by wheel, wear and rail). Any combination of roles builds; the
 Hertz contact needs the vertical car's parameters (rolling radius, contact half spacing).
 """
@@ -94,6 +95,43 @@ def default_duration_s(vehicle: VerticalTrain, beam: BeamParameters) -> float:
     return max(0.0, (beam.start_x_m + beam.span_m - vehicle.x0.min()) / vehicle.speed_ms) + 0.2
 
 
+@functools.lru_cache(maxsize=4)
+def paper_bridge_reduced(cutoff_hz: float, refine: int, damping_ratio: float):
+    """The paper's bridge (with the loaded track's mass, as the relative track formulation needs), reduced."""
+    from ..bridge.paper_bridge import build_paper_bridge
+    return build_paper_bridge(refine=refine).reduce(cutoff_hz=cutoff_hz, damping_ratio=damping_ratio)
+
+
+def build_bridge(spec: dict):
+    """The ReducedModel of track_bridge.bridge (None: plain track)."""
+    if spec["kind"] == "none":
+        return None
+    if spec["kind"] == "paper":
+        return paper_bridge_reduced(float(spec["cutoff_hz"]), int(spec["refine"]), float(spec["damping_ratio"]))
+    from ..track.track_bridge import simple_span_bridge
+    return simple_span_bridge(spec["span_m"], spec["start_x_m"], spec["youngs_modulus_pa"], spec["second_moment_m4"],
+                              spec["lateral_second_moment_m4"], spec["mass_per_length_kgm"], spec["n_modes"],
+                              spec["damping_ratio"], spec["n_spans"])
+
+
+def build_slab_track(tb: dict, vehicle, dt: float):
+    """SlabTrackBridge of a slab-track section, starting in static equilibrium under the vehicle's wheel loads;
+    returns it and its default duration (the last wheelset 0.2 s past the bridge end; 1 s without a bridge)."""
+    import dataclasses
+    from ..track.slab_track import SlabTrackParameters
+    from ..track.track_bridge import SlabTrackBridge, WindowParameters
+    bridge = build_bridge(tb["bridge"])
+    track = dataclasses.replace(SlabTrackParameters(), **tb["track"])
+    window = WindowParameters(**{k: (int(v) if k.endswith("stations") else float(v)) for k, v in tb["window"].items()})
+    sub = SlabTrackBridge(bridge, build_irregularity(tb["irregularity"]), vehicle.x0, dt, track=track, window=window,
+                          static_wheel_loads_n=vehicle.static_wheel_loads(), inertial_coupling=tb["inertial_coupling"],
+                          contact_stiffness_npm=tb["contact_stiffness_npm"], parallel=tb["parallel"])
+    if bridge is None:
+        return sub, RIGID_TRACK_DEFAULT_DURATION_S
+    end = float(bridge.track.x.max())
+    return sub, max(0.0, (end - float(np.min(vehicle.x0))) / vehicle.speed_ms) + 0.2
+
+
 def build_model(scenario: Scenario, duration_s: float | None = None) -> Model:
     """Subsystems for a validated scenario; ``duration_s`` overrides the scenario's duration."""
     dt = scenario.dt
@@ -102,6 +140,8 @@ def build_model(scenario: Scenario, duration_s: float | None = None) -> Model:
     if tb["model"] == "rigid":
         track = RigidTrack(build_irregularity(tb["irregularity"]), vehicle.n_wheelsets, dt)
         default = RIGID_TRACK_DEFAULT_DURATION_S
+    elif tb["model"] == "slab-track":
+        track, default = build_slab_track(tb, vehicle, dt)
     else:
         beam = BeamParameters(tb["span_m"], tb["start_x_m"], tb["youngs_modulus_pa"], tb["second_moment_m4"],
                               tb["mass_per_length_kgm"], tb["n_modes"], tb["damping_ratio"])
