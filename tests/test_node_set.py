@@ -1,4 +1,5 @@
 """The ROS 2 node set, spun in-process by pytest: bit-identity with the monolithic runner, the bag, faults."""
+import json
 import os
 import signal
 import subprocess
@@ -167,6 +168,9 @@ def test_per_node_processes_equal_the_monolithic_run(tmp_path, domain_id, short_
                      domain_id=domain_id, duration_s=0.03)
     assert r.ok and r.steps_done == 300 and len(r.children) == 4
     assert_recordings_equal(read_recording(r.out_dir), run_monolithic(build_model(short_scenario, 0.03)))
+    # each child process books its callback time; the launcher collects it into run.json
+    busy = json.loads((r.out_dir / "run.json").read_text())["node_busy_s"]
+    assert all(busy[n]["physics"] > 0 for n in ("vehicle", "track_bridge", "contact")) and busy["logger"]["io"] > 0
 
 
 def test_replay_converts_the_bag_at_full_rate(one_process_run, tmp_path):

@@ -1,4 +1,6 @@
 """track_bridge model slab-track in scenarios: validation, building, static start, node set = monolithic."""
+import json
+
 import numpy as np
 import pytest
 
@@ -85,3 +87,9 @@ def test_node_set_equals_the_monolithic_run_on_slab_track_over_a_span(tmp_path, 
     mon = mono.arrays()["/ttb/track_bridge_monitor"]["values"].reshape(300, -1)
     names = mono.monitor_names["/ttb/track_bridge_monitor"]
     assert np.abs(mon[:, names.index("rail_w0_z_m")]).max() > 1e-5       # the rails move under the car
+    # run.json: what ran and where each node spent its callback time
+    doc = json.loads((r.out_dir / "run.json").read_text())
+    assert doc["steps_done"] == doc["n_steps"] == 300 and doc["aborted"] is None and doc["scenario"] == sc.name
+    assert set(doc["node_busy_s"]) == {"vehicle", "track_bridge", "contact", "logger"}
+    assert all(doc["node_busy_s"][n]["physics"] > 0 for n in ("vehicle", "track_bridge", "contact"))
+    assert doc["node_busy_s"]["logger"]["io"] > 0

@@ -33,6 +33,9 @@ class LockstepNode(Node):
         self.finished: Control | None = None
         self.error: BaseException | None = None
         self._last_ready = 0.0
+        # wall time spent in this node's callbacks: "physics" in the ttb_core subsystem calls, "io" in message
+        # decoding / encoding / publishing / bag writing (the rest of a run's wall time is the middleware)
+        self.busy_s = {"physics": 0.0, "io": 0.0}
         if self.role in ACKING_NODES:
             self.ack_pub = self.pub(T_ACK)
             self._ack = cdr.AckEncoder(self.role)
@@ -75,6 +78,12 @@ class LockstepNode(Node):
         data = self._ack.encode(step, self.dt_ns, events)
         self.ack_pub.publish(data)
         return data
+
+    def _time(self, t0: float, t1: float, t2: float) -> None:
+        """Book a callback: t0..t1 and t2..now message work, t1..t2 the subsystem's physics."""
+        t3 = time.perf_counter()
+        self.busy_s["physics"] += t2 - t1
+        self.busy_s["io"] += (t1 - t0) + (t3 - t2)
 
     def _on_control(self, msg: Control) -> None:
         self.finished = msg

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import gc
+import json
 import os
 import signal
 import subprocess
@@ -57,6 +58,7 @@ class RunResult:
     aborted: str | None = None
     rrd_path: Path | None = None
     children: dict[str, int] = field(default_factory=dict)
+    node_busy_s: dict[str, dict[str, float]] = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
@@ -219,7 +221,28 @@ def run_node_set(scenario: Scenario, out=None, processes: str = "one", rerun: st
         rclpy.shutdown(context=ctx)
     rrd = out_dir / f"{scenario.name}.rrd"
     result.rrd_path = rrd if rrd.exists() else None
+    busy = {n.role: dict(n.busy_s) for n in nodes if getattr(n, "role", "") in BUSY_ROLES}
+    for role in procs:                                   # per-node children write theirs at exit
+        f = out_dir / f"timing-{role}.json"
+        if f.is_file():
+            busy[role] = json.loads(f.read_text())
+    result.node_busy_s = busy
+    write_run_json(result, model.dt)
     return result
+
+
+BUSY_ROLES = (VEHICLE, TRACK_BRIDGE, CONTACT, LOGGER)
+
+
+def write_run_json(r: RunResult, dt: float) -> None:
+    """run.json beside the bag: what ran, how far, how long, and each node's callback time (physics / io)."""
+    doc = dict(scenario=r.scenario.name, scenario_file=str(r.scenario.source), steps_done=r.steps_done,
+               n_steps=r.n_steps, dt_s=dt, sim_time_s=r.steps_done * dt, wall_s=r.wall_s, processes=r.processes,
+               domain_id=r.domain_id, aborted=r.aborted, node_busy_s=r.node_busy_s,
+               note="node_busy_s: wall time inside each node's callbacks, 'physics' in the ttb_core subsystem "
+                    "calls, 'io' in message decoding/encoding/publishing and bag writing; the rest of wall_s is "
+                    "the middleware, the executor and the clock node")
+    (r.out_dir / "run.json").write_text(json.dumps(doc, indent=2))
 
 
 # per-node processes ---------------------------------------------------------------------------------
@@ -284,6 +307,7 @@ def node_main(argv=None) -> int:
     finally:
         if isinstance(node, LoggerNode):
             node.close()
+        (run_dir / f"timing-{a.node}.json").write_text(json.dumps(node.busy_s))
         executor.shutdown()
         node.destroy_node()
         rclpy.shutdown(context=ctx)

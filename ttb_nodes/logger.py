@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import struct
 from functools import partial
+from time import perf_counter
 
 import numpy as np
 from rclpy.serialization import deserialize_message
@@ -76,6 +77,13 @@ class LoggerNode(LockstepNode):
         self.received = 0
 
     def on_raw(self, topic: str, data: bytes) -> None:
+        t0 = perf_counter()
+        try:
+            self._on_raw(topic, data)
+        finally:
+            self.busy_s["io"] += perf_counter() - t0
+
+    def _on_raw(self, topic: str, data: bytes) -> None:
         if self.bag.closed:
             return
         if topic == T_CLOCK:

@@ -6,6 +6,8 @@ The data messages travel as CDR bytes encoded from / decoded to numpy directly (
 """
 from __future__ import annotations
 
+from time import perf_counter
+
 from ttb_core.cosim.interface import ContactForces as CoreForces
 from ttb_core.cosim.interface import RailStates as CoreRails
 from ttb_core.cosim.interface import StepError
@@ -32,17 +34,27 @@ class VehicleNode(LockstepNode):
         self.sub(T_FORCES, self.on_forces, raw=True)
 
     def on_step(self, data: bytes) -> None:
+        t0 = perf_counter()
         self.started = True
         step = cdr.head(data)[0]
         if step != self.vehicle.step:
             raise StepError(f"vehicle: step message {step} but the vehicle is at step {self.vehicle.step}")
-        self.wheelsets_pub.publish(cdr.encode(self.vehicle.wheelsets(), self.dt_ns))
+        t1 = perf_counter()
+        ws = self.vehicle.wheelsets()
+        t2 = perf_counter()
+        self.wheelsets_pub.publish(cdr.encode(ws, self.dt_ns))
+        self._time(t0, t1, t2)
 
     def on_forces(self, data: bytes) -> None:
+        t0 = perf_counter()
         forces = cdr.decode(CoreForces, data, self.dt)
-        self.monitor_pub.publish(self._mon.encode(self.vehicle.monitor(forces), self.dt_ns))
+        t1 = perf_counter()
+        mon = self.vehicle.monitor(forces)
         self.vehicle.advance(forces)
+        t2 = perf_counter()
+        self.monitor_pub.publish(self._mon.encode(mon, self.dt_ns))
         self.send_ack(forces.step)
+        self._time(t0, t1, t2)
 
 
 class TrackBridgeNode(LockstepNode):
@@ -60,15 +72,25 @@ class TrackBridgeNode(LockstepNode):
         self.sub(T_FORCES, self.on_forces, raw=True)
 
     def on_wheelsets(self, data: bytes) -> None:
+        t0 = perf_counter()
         self.started = True
-        rails = self.track_bridge.rails(cdr.decode(CoreWheelsets, data, self.dt))
+        ws = cdr.decode(CoreWheelsets, data, self.dt)
+        t1 = perf_counter()
+        rails = self.track_bridge.rails(ws)
+        t2 = perf_counter()
         self.rails_pub.publish(cdr.encode(rails, self.dt_ns))
+        self._time(t0, t1, t2)
 
     def on_forces(self, data: bytes) -> None:
+        t0 = perf_counter()
         forces = cdr.decode(CoreForces, data, self.dt)
-        self.monitor_pub.publish(self._mon.encode(self.track_bridge.monitor(forces), self.dt_ns))
+        t1 = perf_counter()
+        mon = self.track_bridge.monitor(forces)
         self.track_bridge.advance(forces)
+        t2 = perf_counter()
+        self.monitor_pub.publish(self._mon.encode(mon, self.dt_ns))
         self.send_ack(forces.step)
+        self._time(t0, t1, t2)
 
 
 class ContactNode(LockstepNode):
@@ -89,12 +111,16 @@ class ContactNode(LockstepNode):
         self.sub(T_RAILS, self.on_rails, raw=True)
 
     def on_wheelsets(self, data: bytes) -> None:
+        t0 = perf_counter()
         self.started = True
         self._wheelsets = cdr.decode(CoreWheelsets, data, self.dt)
+        self.busy_s["io"] += perf_counter() - t0
         self._try_solve()
 
     def on_rails(self, data: bytes) -> None:
+        t0 = perf_counter()
         self._rails = cdr.decode(CoreRails, data, self.dt)
+        self.busy_s["io"] += perf_counter() - t0
         self._try_solve()
 
     def _try_solve(self) -> None:
@@ -104,9 +130,12 @@ class ContactNode(LockstepNode):
         if w.step != r.step:
             raise StepError(f"contact: wheelsets for step {w.step} but rails for step {r.step}")
         self._wheelsets = self._rails = None
+        t1 = perf_counter()
         forces, patches, events = self.contact.solve(w, r)
+        t2 = perf_counter()
         for e in events:
             self.events_pub.publish(convert.event_to_msg(e, self.dt_ns))
         self.patches_pub.publish(cdr.encode(patches, self.dt_ns))
         self.forces_pub.publish(cdr.encode(forces, self.dt_ns))
         self.send_ack(w.step, events=len(events))
+        self._time(t1, t1, t2)
