@@ -91,7 +91,7 @@ def _replay(a) -> int:
 def _bench_lockstep(a) -> None:
     from .bench import bench_lockstep
 
-    bench_lockstep(a.scenario, duration_s=a.duration, repeats=a.repeats)
+    bench_lockstep(a.scenario, duration_s=a.duration or 0.5, repeats=a.repeats)
 
 
 def _bench_vehicle(a) -> None:
@@ -118,6 +118,12 @@ def _bench_track_bridge(a) -> None:
     bench_track_bridge()
 
 
+def _bench_study(a) -> None:
+    from .bench_study import bench_study
+
+    bench_study(a.scenario or "paper-new", duration_s=a.duration, domain_id=a.domain_id)
+
+
 def _bench_geometry(a) -> None:
     from ttb_core.geometry import bench_geometry
 
@@ -126,7 +132,8 @@ def _bench_geometry(a) -> None:
 
 # `ttb bench NAME`: each prints its own table, with its baseline measured in the same run
 BENCHES = {"lockstep": _bench_lockstep, "geometry": _bench_geometry, "contact": _bench_contact,
-           "vehicle": _bench_vehicle, "bridge": _bench_bridge, "track-bridge": _bench_track_bridge}
+           "vehicle": _bench_vehicle, "bridge": _bench_bridge, "track-bridge": _bench_track_bridge,
+           "study": _bench_study}
 
 # modules that add their own subcommands with register(subparsers)
 COMMAND_MODULES = ("cli_geometry", "cli_contact", "cli_vehicle", "cli_bridge")
@@ -185,7 +192,9 @@ def parser() -> argparse.ArgumentParser:
     b = sub.add_parser("bench", help="benchmarks (ratios against a baseline measured in the same run)")
     b.add_argument("what", choices=tuple(BENCHES))
     b.add_argument("--scenario", default=None)
-    b.add_argument("--duration", type=float, default=0.5, metavar="SECONDS", help="sim time per run")
+    b.add_argument("--duration", type=float, default=None, metavar="SECONDS",
+                   help="sim time per run (lockstep: 0.5 s; study: the whole scenario)")
+    b.add_argument("--domain-id", type=int, default=None, help="ROS domain of the node-set run (study)")
     b.add_argument("--repeats", type=int, default=3)
     b.set_defaults(fn=_bench)
     s = sub.add_parser("scenario", help="list, show or check scenarios")
