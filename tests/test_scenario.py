@@ -92,5 +92,6 @@ def test_saved_scenario_loads_back_equal(tmp_path):
 
 
 def test_unknown_builtin_name_lists_the_builtins():
-    with pytest.raises(ScenarioError, match="built-in: quick"):
+    with pytest.raises(ScenarioError, match="built-in: ") as e:
         load_scenario("no-such-scenario")
+    assert all(name in str(e.value) for name in ("quick", "paper-new", "paper-worn-192k", "train-rigid-track"))

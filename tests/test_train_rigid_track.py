@@ -38,7 +38,7 @@ def test_defaults_of_the_new_sections():
     assert sc.section("vehicle") == {"model": "multibody-50dof", "composition": "TMMMMMMT", "couplers": False,
                                      "speed_kmh": 350.0, "front_x_m": -10.0}
     assert sc.section("contact") == {"model": "kik-piotrowski", "wheel": "S1002", "wear_km": 0.0, "rail": "CHN60",
-                                     "mu": 0.35}
+                                     "mu": 0.35, "threads": 1}
 
 
 def test_saved_scenario_loads_back_equal(tmp_path):

@@ -53,6 +53,8 @@ Schema (defaults in brackets)::
       hertz_constant_m_per_n23: float > 0 | null  [null: from the rolling radius]   (linear-hertz)
     contact:                        (model kik-piotrowski: KPContact on a contact table, KP normal + FASTSIM)
       wheel: S1002 [S1002];  wear_km: float >= 0, 0 = new [0];  rail: CHN60 | 60E1 [CHN60];  mu: float > 0 [0.35]
+      threads: int >= 1 [1]   KP + FASTSIM of blocks of wheelsets in parallel threads (same results bit for bit;
+                              worth it in the one-process node set, where the subsystems take turns)
     logging:
       clock_every_steps: int >= 1   /clock decimation [10]
       rerun_every_steps: int >= 1   live Rerun decimation [10]
@@ -179,6 +181,8 @@ SECTION_SPECS["contact:kik-piotrowski"] = {
     "wear_km": _num("a number >= 0 (km of hollow wear; 0 = new)", lambda v: v >= 0, 0.0),
     "rail": Field((str,), "one of CHN60, 60E1", lambda v: v in ("CHN60", "60E1"), "CHN60"),
     "mu": _num(f"{POS} (friction coefficient)", lambda v: v > 0, 0.35),
+    "threads": _num("an integer >= 1 (wheelset blocks solved in parallel threads)", lambda v: v >= 1, 1,
+                    integer=True),
 }
 SECTION_SPECS["track_bridge:slab-track"] = {
     "model": SECTION_SPECS["track_bridge"]["model"],

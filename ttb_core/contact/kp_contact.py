@@ -483,6 +483,9 @@ def _resultants(pout, npw, wres, np_tot, ofx, ofy, omz, yshift, zc, sgn_field, o
 
 # ------------------------------------------------------------------------------------------------ Python API
 
+_PATCH_COLS = np.array([P_YR, P_ZR, P_YW, P_ANG, P_FN, P_A, P_B, P_AREA, P_PMAX])
+
+
 class _Work:
     """Preallocated buffers for nw wheels (allocation-free steps)."""
 
@@ -605,7 +608,7 @@ class KPContact:
 
     def __init__(self, tables, static_wheel_loads_n, mu: float, profile_of_wheelset=None, eps: float = EPS_DEFAULT,
                  e: float = E_STEEL, nu: float = NU_STEEL, n_strips: int = N_STRIPS, nx: int = NX_DEFAULT,
-                 n_gauss: int = N_GAUSS):
+                 n_gauss: int = N_GAUSS, threads: int = 1):
         tables = tables if isinstance(tables, (list, tuple)) else [tables]
         self.tabs = [t if isinstance(t, TableArrays) else TableArrays(t) for t in tables]
         self.p0 = np.asarray(static_wheel_loads_n, float)
@@ -627,13 +630,21 @@ class KPContact:
             raise ValueError(f"profile_of_wheelset: need {self.nws} indices into {len(self.tabs)} tables")
         self.prof = prof
         self.grid = coefficient_grid(self.nu)
+        if int(threads) < 1:
+            raise ValueError(f"threads = {threads!r}: expected an integer >= 1")
+        self.threads = int(threads)
         self.groups = []                 # (table, wheelset indices, wheel indices, work)
         for k, tab in enumerate(self.tabs):
-            wsi = np.flatnonzero(prof == k)
-            if wsi.size == 0:
-                continue
-            wi = np.ravel(np.column_stack([2 * wsi, 2 * wsi + 1]))
-            self.groups.append((tab, wsi, wi, _Work(wi.size, tab.kmax, tab.t.size, self.ns, self.nx)))
+            wsi_all = np.flatnonzero(prof == k)
+            for wsi in np.array_split(wsi_all, min(self.threads, max(1, wsi_all.size))):
+                if wsi.size == 0:
+                    continue
+                wi = np.ravel(np.column_stack([2 * wsi, 2 * wsi + 1]))
+                self.groups.append((tab, wsi, wi, _Work(wi.size, tab.kmax, tab.t.size, self.ns, self.nx)))
+        self._pool = None
+        if self.threads > 1 and len(self.groups) > 1:       # the kernels release the GIL (nogil)
+            from concurrent.futures import ThreadPoolExecutor
+            self._pool = ThreadPoolExecutor(max_workers=self.threads, thread_name_prefix="kp-contact")
         # static state per wheelset (cache by (profile, loads))
         self.z_static = np.zeros(self.nws)
         self.roll_static = np.zeros(self.nws)
@@ -671,6 +682,25 @@ class KPContact:
             raise ValueError(f"contact: forward speed vx of wheelset {int(bad[0])} = {ws.vx[bad[0]]!r} m/s: must "
                              f"be > 0 (creepages are relative to V)")
 
+    def _evaluate_group(self, group, ws, rails) -> int:
+        """KP + FASTSIM for the wheels of one group (one table, a block of wheelsets); results in its work."""
+        tab, wsi, wi, work = group
+        step = ws.step
+        yws = np.repeat(ws.y[wsi], 2)
+        yq = yws - rails.y[wi]
+        roll = np.repeat(self.roll_static[wsi] + ws.roll[wsi], 2)
+        rr = np.interp(yq, tab.y, tab.roll_rigid)
+        rq = roll - rr
+        zc = np.repeat(self.z_static[wsi] + ws.z[wsi], 2) - rails.z[wi]
+        _check_range("lateral shift y_ws - y_rail [m]", yq, tab.y[0], tab.y[-1],
+                     f"contact step {step} (wheel {wi[0]}..)")
+        _check_range("roll offset from the rigid-contact roll [rad]", rq, tab.ro[0], tab.ro[-1],
+                     f"contact step {step}")
+        return evaluate_wheels(tab, work, yq, rq, zc, yq, ws.vx[wsi], np.repeat(ws.vy[wsi], 2) - rails.vy[wi],
+                               np.repeat(ws.vz[wsi], 2) - rails.vz[wi], ws.yaw[wsi], ws.yaw_rate[wsi],
+                               ws.roll_rate[wsi], ws.pitch_rate[wsi], self.mu, self.eps, self.e, self.nu,
+                               self.ns, self.nx, self.ng, True, self.grid)
+
     def solve(self, wheelsets: WheelsetStates, rails: RailStates):
         """Wheel-rail forces at t_k for every wheel (module docstring); both inputs for the same step."""
         rails.check_step(wheelsets.step, self.name)
@@ -679,29 +709,18 @@ class KPContact:
         step, t, nw = ws.step, ws.t, 2 * self.nws
         res = np.zeros((nw, 10))
         npw = np.zeros(nw, int)
-        pat = []
-        for tab, wsi, wi, work in self.groups:
-            yws = np.repeat(ws.y[wsi], 2)
-            yq = yws - rails.y[wi]
-            roll = np.repeat(self.roll_static[wsi] + ws.roll[wsi], 2)
-            rr = np.interp(yq, tab.y, tab.roll_rigid)
-            rq = roll - rr
-            zc = np.repeat(self.z_static[wsi] + ws.z[wsi], 2) - rails.z[wi]
-            _check_range("lateral shift y_ws - y_rail [m]", yq, tab.y[0], tab.y[-1],
-                         f"contact step {step} (wheel {wi[0]}..)")
-            _check_range("roll offset from the rigid-contact roll [rad]", rq, tab.ro[0], tab.ro[-1],
-                         f"contact step {step}")
-            npt = evaluate_wheels(tab, work, yq, rq, zc, yq, ws.vx[wsi], np.repeat(ws.vy[wsi], 2) - rails.vy[wi],
-                                  np.repeat(ws.vz[wsi], 2) - rails.vz[wi], ws.yaw[wsi], ws.yaw_rate[wsi],
-                                  ws.roll_rate[wsi], ws.pitch_rate[wsi], self.mu, self.eps, self.e, self.nu,
-                                  self.ns, self.nx, self.ng, True, self.grid)
+        if self._pool is None:
+            counts = [self._evaluate_group(g, ws, rails) for g in self.groups]
+        else:
+            counts = list(self._pool.map(lambda g: self._evaluate_group(g, ws, rails), self.groups))
+        wheel, prow, pfx, pfs, pcr = [], [], [], [], []
+        for (tab, wsi, wi, work), npt in zip(self.groups, counts):
             res[wi] = work.res
             npw[wi] = work.npw
-            for q in range(npt):
-                w, p = int(work.wres[q, 3]), int(work.wres[q, 4])
-                pr = work.pout[w, p]
-                pat.append((wi[w], pr[[P_YR, P_ZR, P_YW, P_ANG, P_FN, P_A, P_B, P_AREA, P_PMAX]],
-                            work.ofx[q], work.ofy[q], work.wres[q, :3]))
+            w_loc, p_loc = work.wres[:npt, 3].astype(np.int64), work.wres[:npt, 4].astype(np.int64)
+            wheel.append(wi[w_loc])
+            prow.append(work.pout[w_loc, p_loc][:, _PATCH_COLS])
+            pfx.append(work.ofx[:npt]), pfs.append(work.ofy[:npt]), pcr.append(work.wres[:npt, :3])
         if not np.all(np.isfinite(res)):
             raise FloatingPointError(f"contact step {step}: non-finite contact force (bug; inputs were finite)")
         lost = npw == 0
@@ -715,13 +734,12 @@ class KPContact:
                                mx=res[:, 3].copy(), my=res[:, 4].copy(), mz=res[:, 5].copy(), rail_fy=res[:, 6].copy(),
                                rail_fz=res[:, 7].copy(), rail_mx=res[:, 8].copy(), n_patches=npw.astype(np.uint8),
                                flags=flags)
-        pat.sort(key=lambda r: r[0])
-        m = len(pat)
-        arr = np.array([r[1] for r in pat]).reshape(m, 9)
-        cr = np.array([r[4] for r in pat]).reshape(m, 3)
-        patches = ContactPatches(step, t, wheel=np.array([r[0] for r in pat], np.uint16), y_rail=arr[:, 0],
-                                 z_rail=arr[:, 1], y_wheel=arr[:, 2], contact_angle=arr[:, 3], fn=arr[:, 4],
-                                 fx=np.array([r[2] for r in pat]), fs=np.array([r[3] for r in pat]), xi=cr[:, 0],
+        wheel = np.concatenate(wheel)
+        order = np.argsort(wheel, kind="stable")                # patches by wheel, in patch order per wheel
+        arr, cr = np.concatenate(prow)[order], np.concatenate(pcr)[order]
+        patches = ContactPatches(step, t, wheel=wheel[order].astype(np.uint16), y_rail=arr[:, 0], z_rail=arr[:, 1],
+                                 y_wheel=arr[:, 2], contact_angle=arr[:, 3], fn=arr[:, 4],
+                                 fx=np.concatenate(pfx)[order], fs=np.concatenate(pfs)[order], xi=cr[:, 0],
                                  eta=cr[:, 1], phi=cr[:, 2], a=arr[:, 5], b=arr[:, 6], area=arr[:, 7], pmax=arr[:, 8])
         events = []
         side = ("left", "right")
