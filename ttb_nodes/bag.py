@@ -172,8 +172,11 @@ def read_messages(bag: str | Path, topics=None):
             yield channel.topic, message.log_time, decoded
 
 
-def read_recording(bag: str | Path):
-    """A bag's data messages as a ttb_core Recording (the same structure the monolithic runner records)."""
+def read_recording(bag: str | Path, topics=None):
+    """A bag's data messages as a ttb_core Recording (the same structure the monolithic runner records).
+
+    ``topics``: decode only these data topics (e.g. ``[T_FORCES, T_TRACK_MONITOR]``; much faster on long runs);
+    default: every data topic, the events and the monitors."""
     import numpy as np
 
     from ttb_core.cosim import interface as core
@@ -182,9 +185,15 @@ def read_recording(bag: str | Path):
 
     classes = {T_WHEELSETS: core.WheelsetStates, T_RAILS: core.RailStates, T_FORCES: core.ContactForces,
                T_PATCHES: core.ContactPatches}
+    wanted = [*classes, T_VEHICLE_MONITOR, T_TRACK_MONITOR, T_EVENTS]
+    if topics is not None:
+        unknown = [t for t in topics if t not in wanted]
+        if unknown:
+            raise ValueError(f"read_recording: topics {unknown}: expected some of {', '.join(wanted)}")
+        wanted = list(topics)
     dt_ns = None
     rec = Recording()
-    for topic, _t, m in read_messages(bag, topics=[*classes, T_VEHICLE_MONITOR, T_TRACK_MONITOR, T_EVENTS, "/ttb/step"]):
+    for topic, _t, m in read_messages(bag, topics=[*wanted, "/ttb/step"]):
         if topic == "/ttb/step":
             dt_ns = dt_ns or int(round(m.dt_s * 1e9))
             continue

@@ -136,7 +136,7 @@ BENCHES = {"lockstep": _bench_lockstep, "geometry": _bench_geometry, "contact": 
            "study": _bench_study}
 
 # modules that add their own subcommands with register(subparsers)
-COMMAND_MODULES = ("cli_geometry", "cli_contact", "cli_vehicle", "cli_bridge")
+COMMAND_MODULES = ("cli_geometry", "cli_contact", "cli_vehicle", "cli_bridge", "cli_study")
 
 
 def _bench(a) -> int:

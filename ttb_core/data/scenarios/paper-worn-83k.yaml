@@ -29,7 +29,7 @@ track_bridge:
     kind: german-low
     seed: 7
     start_x_m: -19.0
-    length_m: 560.0
+    length_m: 800.0
     ramp_m: 10.0
     wavelength_min_m: 1.0
     wavelength_max_m: 80.0

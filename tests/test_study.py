@@ -1,0 +1,324 @@
+"""ttb study paper: the analysis on synthetic recordings with analytic answers, the report writer, the CLI."""
+from __future__ import annotations
+
+import json
+import math
+import sys
+
+import numpy as np
+import pytest
+
+from ttb_core.analysis import study as st
+from ttb_core.cosim.interface import ContactForces, Monitor
+from ttb_core.cosim.runner import T_FORCES, T_TRACK_MONITOR, T_VEHICLE_MONITOR, Recording
+
+V = 350.0 / 3.6
+BRIDGE_NAMES = tuple(st.BRIDGE_DISP.values()) + tuple(st.BRIDGE_ACC.values())
+
+
+def synthetic(n: int, dt: float, nw: int = 4, fz=None, fy=None, bridge=None, cars=None) -> Recording:
+    """A Recording of n steps: forces fz/fy (callables k -> (nw,) arrays or constants), bridge channels
+    {name: array(n)} (the others zero), car-body channels {name: array(n)}."""
+    rec = Recording()
+    bridge = bridge or {}
+    cars = cars or {}
+    bvals = np.zeros((n, len(BRIDGE_NAMES)))
+    for name, v in bridge.items():
+        bvals[:, BRIDGE_NAMES.index(name)] = v
+    car_names = tuple(cars)
+    cvals = np.column_stack([cars[c] for c in car_names]) if cars else np.zeros((n, 0))
+    for k in range(n):
+        z = fz(k) if callable(fz) else np.full(nw, 70e3 if fz is None else fz, float)
+        y = fy(k) if callable(fy) else np.full(nw, 0.0 if fy is None else fy, float)
+        rec(T_FORCES, ContactForces.zeros(k, k * dt, nw, fz=np.asarray(z, float), fy=np.asarray(y, float)))
+        rec(T_TRACK_MONITOR, Monitor(k, k * dt, "track_bridge", BRIDGE_NAMES, bvals[k]))
+        if car_names:
+            rec(T_VEHICLE_MONITOR, Monitor(k, k * dt, "vehicle", car_names, cvals[k]))
+    return rec
+
+
+# ------------------------------------------------------------------------------------------ signal processing
+def test_decimation_removes_what_would_alias_into_the_band():
+    dt = 1e-3
+    t = np.arange(8000) * dt
+    y, dty = st.decimate(np.sin(2 * np.pi * 190.0 * t), dt)    # 190 Hz would alias to 10 Hz at 200 Hz
+    assert dty == pytest.approx(1 / 200.0)
+    assert np.sqrt(np.mean(y[50:-50] ** 2)) < 1e-3 * np.sqrt(0.5)
+    y, _ = st.decimate(np.sin(2 * np.pi * 5.0 * t), dt)         # in band: kept
+    assert np.sqrt(np.mean(y[50:-50] ** 2)) == pytest.approx(np.sqrt(0.5), rel=1e-3)
+
+
+def test_psd_of_a_sine_peaks_at_its_frequency_and_integrates_to_its_variance():
+    dt, a, f0 = 1e-3, 0.05, 7.59
+    t = np.arange(int(7.7 / dt)) * dt
+    acc = a * np.sin(2 * np.pi * f0 * t) + a * np.sin(2 * np.pi * 190.0 * t)
+    ps = st.acceleration_psd(acc, dt)
+    assert ps["resolution_hz"] == pytest.approx(1 / 7.7, rel=1e-3)
+    best, every = st.psd_peaks(ps["f_hz"], ps["psd"], ps["resolution_hz"])
+    assert len(best) == 1 and abs(best[0]["f_hz"] - f0) <= ps["resolution_hz"] / 2
+    assert not any(abs(p["f_hz"] - 10.0) < 1.0 for p in every)           # no alias of 190 Hz
+    df = ps["f_hz"][1] - ps["f_hz"][0]
+    assert ps["psd"].sum() * df == pytest.approx(a ** 2 / 2, rel=0.03)    # Parseval: variance of the 7.59 Hz sine
+
+
+def test_two_lateral_lines_are_both_found_and_the_weak_one_below_the_rule_is_not():
+    dt = 1e-3
+    t = np.arange(int(7.7 / dt)) * dt
+    acc = 0.02 * np.sin(2 * np.pi * 1.53 * t) + 0.01 * np.sin(2 * np.pi * 3.96 * t) + 1e-4 * np.sin(2 * np.pi * 12 * t)
+    ps = st.acceleration_psd(acc, dt)
+    best, _ = st.psd_peaks(ps["f_hz"], ps["psd"], ps["resolution_hz"])
+    # the 12 Hz line has (1e-4/0.02)^2 = 2.5e-5 of the strongest line's PSD: below the 1 % prominence rule
+    assert [round(p["f_hz"], 1) for p in best] == [1.5, 4.0]
+    assert all(abs(p["f_hz"] - f) <= ps["resolution_hz"] for p, f in zip(best, (1.53, 3.96)))
+
+
+def test_amplitude_spectrum_of_a_sine_on_a_line_is_its_amplitude():
+    dt, n = 1e-4, 10000
+    f, amp = st.amplitude_spectrum(3.0 + 2.5 * np.cos(2 * np.pi * 50.0 * np.arange(n) * dt), dt)
+    k = int(np.argmax(amp))
+    assert f[k] == pytest.approx(50.0) and amp[k] == pytest.approx(2.5, rel=1e-9) and amp[0] == pytest.approx(0, abs=1e-9)
+
+
+def test_train_passage_lines_at_350_kmh():
+    lines = st.train_passage_lines(V)
+    assert lines[0][1] == pytest.approx(V / 180.0) and lines[1][1] == pytest.approx(3.8889, abs=1e-4)
+    assert [round(f, 2) for _, f in lines[1:]] == [round(k * V / 25.0, 2) for k in range(1, 8)]   # 7 v/25 = 27.2 Hz
+
+
+# ------------------------------------------------------------------------------------------ summary
+def test_summary_of_a_synthetic_run_has_the_analytic_answers():
+    dt, n, nw = 1e-3, 5000, 4                                   # 5 s: one Sperling window
+    t = np.arange(n) * dt
+    p0 = np.array([70e3, 70e3, 68e3, 68e3])
+    fy = 0.3 * 0.8 * p0                                          # the same sign on both wheels of a wheelset
+    bridge = {
+        "bridge_main_mid_z_m": -3.6e-3 * np.sin(np.pi * t / t[-1]),              # max |u| 3.6 mm
+        "bridge_main_mid_y_m": 0.11e-3 * np.sin(2 * np.pi * 1.53 * t),
+        "bridge_side_left_mid_z_m": 1.0e-3 * np.sin(np.pi * t / t[-1]),
+        "bridge_side_right_mid_z_m": -2.0e-3 * np.sin(np.pi * t / t[-1]),        # larger of the two: 2 mm
+        "bridge_side_left_mid_y_m": np.full(n, -0.06e-3),
+        "bridge_side_right_mid_y_m": np.full(n, 0.05e-3),
+        "bridge_main_mid_z_acc_ms2": 0.0525 * np.sin(2 * np.pi * (V / 25.0) * t),   # at the car-passage line
+        "bridge_main_mid_y_acc_ms2": 0.0138 * np.sin(2 * np.pi * 1.53 * t),
+    }
+    f_s = 2.0                                                    # Sperling: 10 whole cycles in the 5 s window
+    cars = {"car0_body_z_acc_ms2": 0.1 * np.sin(2 * np.pi * f_s * t), "car0_body_y_acc_ms2": np.zeros(n),
+            "car1_body_z_acc_ms2": 0.2 * np.sin(2 * np.pi * f_s * t), "car1_body_y_acc_ms2": np.zeros(n)}
+    rec = synthetic(n, dt, nw, fz=0.8 * p0, fy=fy, bridge=bridge, cars=cars)
+    s = st.study_summary(rec, p0, V, dt, run_info={"wall_s": 12.5, "n_steps": n})
+    assert set(st.SUMMARY_KEYS) <= set(s)
+    assert s["wheel_rail_vertical_force_max_kn"] == pytest.approx(56.0)
+    assert s["wheel_rail_lateral_force_max_kn"] == pytest.approx(0.3 * 56.0)
+    assert s["derailment_coefficient_max"] == pytest.approx(0.3)                 # Q/P = fy / fz
+    assert s["wheel_unloading_rate_max"] == pytest.approx(0.2)                   # 1 - 0.8 P0 / P0
+    assert s["wheelset_lateral_force_max_kn"] == pytest.approx(2 * 0.3 * 0.8 * 70.0)
+    assert s["wheelset_lateral_force_ratio_gb"] == pytest.approx(2 * 0.3 * 0.8 * 70.0 / (15 + 140.0 / 3))
+    assert s["wheelset_lateral_force_ratio_tb"] == pytest.approx(2 * 0.3 * 0.8 * 70.0 / (10 + 140.0 / 3))
+    assert s["bridge_main_mid_vertical_disp_max_mm"] == pytest.approx(3.6, rel=1e-6)
+    assert s["bridge_main_mid_lateral_disp_max_mm"] == pytest.approx(0.11, rel=1e-3)
+    assert s["bridge_side_spans_vertical_disp_max_mm"] == pytest.approx(2.0, rel=1e-6)
+    assert s["bridge_side_spans_lateral_disp_max_mm"] == pytest.approx(0.06)
+    assert s["bridge_main_mid_vertical_acc_max_ms2"] == pytest.approx(0.0525, rel=1e-3)
+    assert s["bridge_main_mid_lateral_acc_max_ms2"] == pytest.approx(0.0138, rel=1e-3)
+    res = s["psd_resolution_hz"]
+    assert res == pytest.approx(1 / 5.0, rel=1e-2)
+    assert len(s["bridge_vertical_acc_psd_peaks_hz"]) == 1
+    assert abs(s["bridge_vertical_acc_psd_peaks_hz"][0] - V / 25.0) <= res
+    assert abs(s["bridge_lateral_acc_psd_peaks_hz"][0] - 1.53) <= res
+    lines = {ln["line"]: ln for ln in s["train_passage_lines"]}
+    assert lines["1 v/25 m (car passage)"]["vertical_peak_within_resolution"] is True
+    assert lines["2 v/25 m (car passage)"]["vertical_peak_within_resolution"] is False
+    assert lines["v/180 m (main span)"]["lateral_peak_within_resolution"] is False          # 0.54 vs 1.53 Hz
+    # Sperling of a 2 Hz vertical sine: W = 0.896 (a^3 F / f)^0.1, a in cm/s^2, F = 0.325 f^2; max over cars
+    w1 = 0.896 * (20.0 ** 3 * 0.325 * f_s ** 2 / f_s) ** 0.1
+    assert s["sperling_vertical"] == pytest.approx(w1, rel=1e-6)
+    assert s["ride_comfort_per_car"]["car0"]["sperling_vertical"] == pytest.approx(w1 * 0.5 ** 0.3, rel=1e-6)
+    assert s["car_body_vertical_acc_max_ms2"] == pytest.approx(0.2, rel=1e-3)
+    assert s["wall_time_s"] == 12.5 and s["steps"] == n and s["sim_time_s"] == pytest.approx(n * dt)
+    json.dumps(s)                                                # plain JSON types only
+
+
+def test_summary_marks_what_a_short_record_cannot_give_and_has_no_wall_time_without_run_json():
+    dt, n = 1e-4, 100                                            # 1 cm of track: no 2 m mean, no Sperling window
+    cars = {"car0_body_z_acc_ms2": np.zeros(n), "car0_body_y_acc_ms2": np.zeros(n)}
+    s = st.study_summary(synthetic(n, dt, fz=70e3, fy=1e3, cars=cars), np.full(4, 70e3), V, dt)
+    for k in ("derailment_coefficient_max", "wheel_unloading_rate_max", "wheelset_lateral_force_max_kn",
+              "sperling_vertical", "sperling_lateral", "wall_time_s"):
+        assert s[k] is None, k
+    assert s["bridge_vertical_acc_psd_peaks_hz"] == [] and s["bridge_main_mid_vertical_disp_max_mm"] == 0.0
+    assert any("2 m" in n for n in s["notes"]) and any("Sperling" in n for n in s["notes"])
+
+
+def test_wheel_of_the_maximum_is_named():
+    dt, n = 1e-4, 300
+    fz = lambda k: np.array([70e3, 70e3, 70e3, 90e3 if k == 123 else 70e3])
+    fy = lambda k: np.array([0.0, -5e3 if k == 7 else 0.0, 0.0, 0.0])
+    s = st.study_summary(synthetic(n, dt, fz=fz, fy=fy), np.full(4, 70e3), V, dt)
+    assert s["wheel_rail_vertical_force_max_at"] == {"wheel": 3, "wheelset": 1, "side": "right", "t_s": pytest.approx(0.0123)}
+    assert s["wheel_rail_lateral_force_max_kn"] == pytest.approx(5.0)
+    assert s["wheel_rail_lateral_force_max_at"]["wheel"] == 1
+
+
+# ------------------------------------------------------------------------------------------ comparisons and report
+def fake_summary(scale: float = 1.0, **over) -> dict:
+    """A summary with the paper's new-wheel values times ``scale`` (no run behind it)."""
+    s = {k: None for k in st.SUMMARY_KEYS}
+    for k, (p_new, _pw, _u, _n) in st.PAPER_VALUES.items():
+        s[k] = p_new * scale
+    s.update(bridge_vertical_acc_psd_peaks_hz=[0.55, 7.6, 23.0], bridge_lateral_acc_psd_peaks_hz=[1.5, 3.9],
+             psd_resolution_hz=0.13, derailment_coefficient_max=0.2, wheel_unloading_rate_max=0.3,
+             wheelset_lateral_force_max_kn=20.0, wheelset_lateral_force_ratio_gb=0.32,
+             wheelset_lateral_force_ratio_tb=1.2, sperling_vertical=1.8, sperling_lateral=2.6,
+             car_body_vertical_acc_max_ms2=0.3, car_body_lateral_acc_max_ms2=0.2, bridge_deck_vertical_acc_max_ms2=0.1,
+             wall_time_s=250.0, sim_time_s=7.63, steps=76263, n_steps_full_run=76263, shortened=False, notes=[],
+             train_passage_lines=[{"line": "v/180 m (main span)", "f_hz": 0.54, "vertical_nearest_peak_hz": 0.55,
+                                   "vertical_peak_within_resolution": True, "lateral_nearest_peak_hz": 1.5,
+                                   "lateral_peak_within_resolution": False}],
+             bridge_lateral_acc_psd_at_paper_peaks={"1.53": 2e-5, "3.96": 1e-5})
+    s.update(over)
+    return s
+
+
+def test_compare_with_paper_computes_the_differences():
+    rows = {r["metric"]: r for r in st.compare_with_paper(fake_summary(1.1), fake_summary(1.0))}
+    r = rows["wheel_rail_vertical_force_max_kn"]
+    assert r["diff_new"] == pytest.approx(22.158) and r["diff_new_percent"] == pytest.approx(10.0)
+    assert r["diff_worn"] == pytest.approx(221.58 - 234.90) and r["diff_worn_percent"] == pytest.approx(-5.671, abs=1e-3)
+    assert r["paper_change_percent"] == pytest.approx(6.01, abs=0.01)
+    assert rows["wheel_rail_lateral_force_max_kn"]["paper_change_percent"] == pytest.approx(46.1, abs=0.05)
+
+
+def test_trends_met_and_not_met():
+    new = fake_summary(1.0)
+    worn = fake_summary(1.0, wheel_rail_vertical_force_max_kn=221.58 * 1.05, wheel_rail_lateral_force_max_kn=9.84 * 1.5,
+                        bridge_main_mid_vertical_acc_max_ms2=0.0525 * 1.02, bridge_main_mid_lateral_acc_max_ms2=0.0138 * 1.6,
+                        bridge_main_mid_vertical_disp_max_mm=3.6 * 1.01,
+                        bridge_lateral_acc_psd_at_paper_peaks={"1.53": 1e-5, "3.96": 2e-5})
+    t = {row["trend"]: row["met"] for row in st.check_trends(new, worn)}
+    assert t["wear raises the max lateral wheel-rail force much more than the max vertical wheel-rail force"] is True
+    assert t["wear raises the main-span vertical acceleration much more than the max vertical wheel-rail force"] is False
+    assert t["wear raises the main-span lateral acceleration much more than the max vertical wheel-rail force"] is True
+    assert t["bridge displacements barely change with wear"] is True
+    assert t["the lateral acceleration PSD at 1.53 Hz decreases with wear"] is True
+    assert t["the lateral acceleration PSD at 3.96 Hz increases with wear"] is True
+    assert t["the vertical acceleration PSD peaks do not change with wear"] is True
+
+
+def test_limits_are_checked_per_standard():
+    c = {(r["key"], r["standard"], r["limit"]): r["ok"] for r in st.check_limits(fake_summary())}
+    assert c[("wheelset_lateral_force_ratio_gb", "GB/T 5599-2019", 1.0)] is True
+    assert c[("wheelset_lateral_force_ratio_tb", "TB 10621", 1.0)] is False
+    assert c[("sperling_lateral", "GB/T 5599-2019", 2.5)] is False       # 2.6: not excellent
+    assert c[("sperling_lateral", "GB/T 5599-2019", 2.75)] is True       # but good
+    assert c[("car_body_lateral_acc_max_ms2", "TB 10621", 1.0)] is True
+    limits = {(q, lim) for q, _k, lim, _op, _s, _n in st.REFERENCE_LIMITS}
+    assert ("derailment coefficient Q/P (2 m mean)", 0.8) in limits
+
+
+def test_report_has_the_published_numbers_the_differences_substitutions_and_limits():
+    from ttb_nodes.study import write_report
+
+    summaries = {"paper-new": fake_summary(1.1), "paper-worn-192k": fake_summary(1.0)}
+    sources = {"paper-new": {"bag": "B/paper-new", "scenario_file": "B/paper-new/scenario.yaml", "wear_km": 0.0},
+               "paper-worn-192k": {"bag": "B/paper-worn-192k", "scenario_file": "B/paper-worn-192k/scenario.yaml",
+                                   "wear_km": 192000.0}}
+    static = {"main_span_mid_vertical_disp_mm": -7.25, "side_span_mid_vertical_disp_max_over_positions_mm": -4.18,
+              "main_span_mid_lateral_disp_mm": 0.05}
+    md = write_report(summaries, sources, [], static, "abc123", "ttb study paper",
+                      scenarios=("paper-new", "paper-worn-192k"))
+    for published in ("221.58", "234.9", "9.84", "14.38", "0.0525", "0.0643", "0.0138", "0.0222", "3.6", "0.11",
+                      "0.53", "7.59", "22.9", "26.9", "1.53", "3.96"):
+        assert published in md, published
+    row = next(line for line in md.splitlines() if line.startswith("| wheel_rail_vertical_force_max_kn | kN"))
+    cells = [c.strip() for c in row.split("|")[1:-1]]
+    assert cells[2:6] == ["221.58", "243.7", "22.16", "+10.0 %"]         # paper, ours (1.1 x), diff, diff %
+    assert cells[6:10] == ["234.9", "221.6", "-13.32", "-5.7 %"]
+    assert "B/paper-new" in md and "B/paper-worn-192k/scenario.yaml" in md and "abc123" in md
+    assert "## Model substitutions" in md and "S1002" in md and "LMA" in md and "CHN60" in md and "R300" in md
+    assert "-7.25 mm" in md and "hollow" in md.lower() and "CRH380A" in md
+    assert "## Reference limits" in md and "GB/T 5599-2019" in md and "TB 10621" in md and "EN 1990" in md
+    assert "15 + P0/3" in md and "10 + P0/3" in md and "**EXCEEDED**" in md          # H ratio TB 1.2 > 1
+    assert "## The paper's trends" in md and ("**met**" in md or "**not met**" in md)
+
+
+# ------------------------------------------------------------------------------------------ the command
+def test_an_existing_non_empty_out_is_refused_with_exit_code_2(tmp_path, capsys):
+    from ttb_nodes.cli import main
+
+    out = tmp_path / "study"
+    out.mkdir()
+    (out / "keep.txt").write_text("earlier work")
+    assert main(["study", "paper", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert str(out) in err and "not empty" in err and "overwritten" in err
+    assert sorted(p.name for p in out.iterdir()) == ["keep.txt"]
+
+
+def test_missing_bags_are_reported_and_the_study_goes_on(tmp_path, capsys):
+    from ttb_nodes.cli import main
+
+    bags = tmp_path / "bags"
+    bags.mkdir()
+    out = tmp_path / "study"
+    assert main(["study", "paper", "--out", str(out), "--bags", str(bags), "--scenarios", "paper-new,paper-worn-192k"]) == 1
+    assert json.loads((out / "summary.json").read_text()) == {}
+    md = (out / "report.md").read_text()
+    assert "FAILED (bag" in md and "paper-worn-192k" in md and "## Reference limits" in md
+
+
+def test_a_failed_run_is_reported_with_its_exit_code_and_log_and_the_others_go_on(tmp_path, monkeypatch):
+    import ttb_nodes.study as sm
+
+    def fake_command(scenario, bag, domain_id, duration_s):
+        code = 3 if scenario == "paper-new" else 4
+        return [sys.executable, "-c", f"print('line one'); print('the end of {scenario}'); raise SystemExit({code})"]
+
+    monkeypatch.setattr(sm, "run_command", fake_command)
+    lines = []
+    runs = sm.run_scenarios(("paper-new", "paper-worn-192k"), tmp_path, jobs=2, domain_base=40, echo=lines.append,
+                            poll_s=0.05)
+    assert [runs[s].returncode for s in ("paper-new", "paper-worn-192k")] == [3, 4]
+    assert {runs[s].domain_id for s in runs} == {40, 41}
+    assert "the end of paper-new" in (tmp_path / "logs" / "paper-new.log").read_text()
+    text = "\n".join(lines)
+    assert "FAILED paper-new: exit code 3" in text and "the end of paper-new" in text
+    assert "FAILED paper-worn-192k: exit code 4" in text
+
+
+def test_domain_ids_are_distinct_and_in_range():
+    from ttb_nodes.study import domain_ids
+
+    ids = domain_ids(5, base=99)
+    assert ids == [99, 100, 101, 1, 2] and len(set(domain_ids(5))) == 5
+
+
+def test_the_study_end_to_end_on_two_shortened_runs(tmp_path, domain_id):
+    """The real pipeline: two node-set runs of 0.03 s (300 steps, 2.9 m of track), analysis, figures, report."""
+    from ttb_nodes.cli import main
+
+    out = tmp_path / "study"
+    rc = main(["study", "paper", "--out", str(out), "--duration", "0.03", "--jobs", "2",
+               "--scenarios", "paper-new,paper-worn-192k", "--domain-base", str(domain_id)])
+    logs = {p.name: p.read_text()[-2000:] for p in (out / "logs").glob("*.log")} if (out / "logs").is_dir() else {}
+    assert rc == 0, logs
+    summary = json.loads((out / "summary.json").read_text())
+    assert set(summary) == {"paper-new", "paper-worn-192k"}
+    for s in summary.values():
+        assert set(st.SUMMARY_KEYS) <= set(s) and s["steps"] == 300 and s["shortened"] is True
+        assert s["wheel_rail_vertical_force_max_kn"] > 30.0 and math.isfinite(s["wheel_rail_lateral_force_max_kn"])
+        assert s["derailment_coefficient_max"] is not None
+    pngs = sorted(p.name for p in (out / "figures").glob("*.png"))
+    assert len(pngs) == 11 and "bridge_acceleration_psd.png" in pngs
+    md = (out / "report.md").read_text()
+    assert "Shortened runs" in md and str(out / "bags" / "paper-new") in md
+
+
+def test_no_trend_is_drawn_from_a_numerically_zero_bridge_response():
+    zero = dict(bridge_main_mid_vertical_disp_max_mm=1e-14, bridge_main_mid_lateral_disp_max_mm=2e-15,
+                bridge_side_spans_vertical_disp_max_mm=3e-14, bridge_side_spans_lateral_disp_max_mm=1e-14,
+                bridge_main_mid_vertical_acc_max_ms2=1e-14, bridge_main_mid_lateral_acc_max_ms2=5e-15)
+    new = fake_summary(1.0, **zero)
+    worn = fake_summary(1.0, **{k: 5 * v for k, v in zero.items()})
+    t = {row["trend"]: row["met"] for row in st.check_trends(new, worn)}
+    assert t["bridge displacements barely change with wear"] is None
+    assert t["wear raises the main-span vertical acceleration much more than the max vertical wheel-rail force"] is None

@@ -1,0 +1,601 @@
+"""``ttb study paper``: the paper's study, new versus hollow-worn wheels, run through the node set.
+
+Steps: (1) each scenario of :data:`PAPER_SCENARIOS` runs as its own ``ttb run`` subprocess (its own ROS domain,
+localhost-only discovery, at most ``jobs`` at a time, output to ``OUT/logs/<scenario>.log``, bag
+``OUT/bags/<scenario>``), or existing bags are reused (``--bags``); (2) each bag is analysed
+(:func:`ttb_core.analysis.study.study_summary`); (3) ``OUT/summary.json``, the figures ``OUT/figures/*.png`` and
+``OUT/report.md`` are written. A failed run is reported (scenario, exit code, the end of its log) and the study
+goes on with the others; the exit code is then 1. Nothing is ever overwritten: ``OUT`` must be new or empty.
+This module does not import rclpy (the runs are subprocesses).
+"""
+from __future__ import annotations
+
+import datetime as _dt
+import hashlib
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .env import ensure_local_discovery, run_domain_id
+
+PAPER_SCENARIOS = ("paper-new", "paper-worn-83k", "paper-worn-132k", "paper-worn-169k", "paper-worn-192k")
+DEFAULT_OUT = Path("reports") / "paper"
+REPO = Path(__file__).resolve().parents[1]
+LOG_TAIL_LINES = 15
+FIGURE_DPI = 110
+
+
+class StudyError(ValueError):
+    """A mistake in the study's input (existing output directory, missing bags, unknown scenario)."""
+
+
+def default_jobs() -> int:
+    return min(5, max(1, (os.cpu_count() or 1) // 2))
+
+
+@dataclass
+class RunOutcome:
+    """One scenario's run (or reused bag)."""
+
+    scenario: str
+    bag: Path
+    log: Path | None
+    domain_id: int | None
+    returncode: int | None = None
+    wall_s: float | None = None
+    tail: list[str] = field(default_factory=list)
+    reused: bool = False
+
+    @property
+    def ok(self) -> bool:
+        return self.returncode == 0
+
+
+# ------------------------------------------------------------------------------------------ preparation
+def prepare_out(out: str | Path) -> Path:
+    """The output directory: new, or existing and empty; anything else is refused (nothing is overwritten)."""
+    d = Path(out)
+    if d.exists():
+        if not d.is_dir():
+            raise StudyError(f"--out {d}: exists and is not a directory; choose a new directory (nothing is overwritten)")
+        if any(d.iterdir()):
+            raise StudyError(f"--out {d}: exists and is not empty; choose a new directory (nothing is overwritten)")
+    d.mkdir(parents=True, exist_ok=True)
+    return d
+
+
+def domain_ids(n: int, base: int | None = None) -> list[int]:
+    """n distinct ROS domain ids in 1..101, consecutive from ``base`` (default: one derived from this process)."""
+    if n > 101:
+        raise StudyError(f"{n} concurrent runs: at most 101 distinct ROS domains")
+    b = run_domain_id() if base is None else int(base)
+    if not 1 <= b <= 101:
+        raise StudyError(f"--domain-base {b}: expected an integer in 1..101")
+    return [1 + (b - 1 + k) % 101 for k in range(n)]
+
+
+def git_commit() -> str:
+    """``git rev-parse HEAD`` of the source tree (``+ uncommitted changes`` if the tree is dirty), or 'unknown'."""
+    try:
+        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO, capture_output=True, text=True, timeout=10)
+        if head.returncode != 0:
+            return "unknown"
+        commit = head.stdout.strip()
+        st = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=REPO, capture_output=True,
+                            text=True, timeout=10)
+        return commit + (" + uncommitted changes" if st.returncode == 0 and st.stdout.strip() else "")
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def _tail(path: Path, n: int = LOG_TAIL_LINES) -> list[str]:
+    try:
+        return path.read_text(errors="replace").splitlines()[-n:]
+    except OSError:
+        return []
+
+
+# ------------------------------------------------------------------------------------------ runs
+def run_command(scenario: str, bag: Path, domain_id: int, duration_s: float | None) -> list[str]:
+    """The subprocess command of one run: ``python -m ttb_nodes.cli run ...`` with this interpreter."""
+    cmd = [sys.executable, "-m", "ttb_nodes.cli", "run", scenario, "--out", str(bag), "--domain-id", str(domain_id),
+           "--quiet"]
+    if duration_s is not None:
+        cmd += ["--duration", repr(float(duration_s))]
+    return cmd
+
+
+def run_scenarios(scenarios, out: Path, jobs: int, duration_s: float | None = None, domain_base: int | None = None,
+                  echo=print, poll_s: float = 0.5) -> dict[str, RunOutcome]:
+    """Run every scenario as its own subprocess, at most ``jobs`` at a time, each in its own ROS domain."""
+    ensure_local_discovery()
+    (out / "bags").mkdir(parents=True, exist_ok=True)
+    (out / "logs").mkdir(parents=True, exist_ok=True)
+    ids = domain_ids(len(scenarios), domain_base)
+    todo = [RunOutcome(sc, out / "bags" / sc, out / "logs" / f"{sc}.log", d) for sc, d in zip(scenarios, ids)]
+    done: dict[str, RunOutcome] = {}
+    running: list[tuple[RunOutcome, subprocess.Popen, object, float]] = []
+    try:
+        while todo or running:
+            while todo and len(running) < max(1, jobs):
+                r = todo.pop(0)
+                env = dict(os.environ)
+                env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"]
+                env["ROS_DOMAIN_ID"] = str(r.domain_id)
+                cmd = run_command(r.scenario, r.bag, r.domain_id, duration_s)
+                log = open(r.log, "w")
+                log.write("$ " + " ".join(cmd) + "\n")
+                log.flush()
+                p = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, env=env)
+                running.append((r, p, log, time.monotonic()))
+                echo(f"ttb study: started {r.scenario} (ROS domain {r.domain_id}, pid {p.pid}) -> {r.bag}")
+            time.sleep(poll_s)
+            still = []
+            for r, p, log, t0 in running:
+                if p.poll() is None:
+                    still.append((r, p, log, t0))
+                    continue
+                log.close()
+                r.returncode, r.wall_s = p.returncode, time.monotonic() - t0
+                r.tail = _tail(r.log)
+                done[r.scenario] = r
+                if r.ok:
+                    echo(f"ttb study: finished {r.scenario} in {r.wall_s:.0f} s")
+                else:
+                    echo(f"ttb study: FAILED {r.scenario}: exit code {r.returncode} after {r.wall_s:.0f} s; "
+                         f"log {r.log}, last lines:")
+                    for line in r.tail:
+                        echo(f"    {line}")
+            running = still
+    except BaseException:
+        for r, p, log, _ in running:          # only the processes started here, by their Popen handles
+            if p.poll() is None:
+                p.terminate()
+        for r, p, log, _ in running:
+            try:
+                p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+            log.close()
+        raise
+    return {sc: done[sc] for sc in scenarios}
+
+
+def reuse_bags(scenarios, bags_dir: Path) -> dict[str, RunOutcome]:
+    """Existing bags ``bags_dir/<scenario>`` in place of runs; a missing one is reported like a failed run."""
+    if not bags_dir.is_dir():
+        raise StudyError(f"--bags {bags_dir}: no such directory")
+    out = {}
+    for sc in scenarios:
+        bag = bags_dir / sc
+        ok = (bag / "metadata.yaml").is_file() and (bag / "scenario.yaml").is_file() and any(bag.glob("*.mcap"))
+        info = read_run_info(bag) if ok else None
+        aborted = (info or {}).get("aborted")
+        r = RunOutcome(sc, bag, None, None, 0 if ok and not aborted else -1, reused=True)
+        if not ok:
+            r.tail = [f"{bag}: no bag here (expected metadata.yaml, one .mcap and scenario.yaml)"]
+        elif aborted:
+            r.tail = [f"{bag}: the run was aborted (run.json): {aborted}"]
+        out[sc] = r
+    return out
+
+
+# ------------------------------------------------------------------------------------------ analysis
+def read_run_info(bag: Path) -> dict | None:
+    """The run's run.json (scenario, steps, wall time, ...) if the run wrote one."""
+    p = Path(bag) / "run.json"
+    if not p.is_file():
+        return None
+    try:
+        return json.loads(p.read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def analyse_bag(scenario: str, bag: str | Path) -> dict:
+    """Summary and figure series of one bag: {scenario, summary, series, source}."""
+    from ttb_core.analysis.study import frozen, study_series, study_summary
+    from ttb_core.cosim.model import build_model, build_vehicle
+    from ttb_core.cosim.runner import T_FORCES, T_TRACK_MONITOR, T_VEHICLE_MONITOR
+    from ttb_core.scenario import load_scenario
+
+    from .bag import read_recording
+
+    bag = Path(bag)
+    sc = load_scenario(bag / "scenario.yaml")
+    vehicle = build_vehicle(sc, sc.dt)        # the model's vehicle: static wheel loads and speed
+    try:                                      # the whole model only for the full run's step count
+        n_full, why = int(build_model(sc).n_steps), None
+    except Exception as e:                    # the bag stays analysable whatever the track code does
+        n_full, why = None, f"the scenario's model did not build ({type(e).__name__}: {e}): full-run length unknown"
+    rec = frozen(read_recording(bag, topics=[T_FORCES, T_TRACK_MONITOR, T_VEHICLE_MONITOR]))
+    info = read_run_info(bag)
+    summary = study_summary(rec, vehicle.static_wheel_loads(), vehicle.speed_ms, sc.dt, run_info=info)
+    summary["n_steps_full_run"] = n_full
+    summary["shortened"] = None if n_full is None else bool(summary["steps"] < n_full)
+    if why:
+        summary["notes"].append(why)
+    series = study_series(rec, summary, sc.dt)
+    shipped = REPO / "ttb_core" / "data" / "scenarios" / f"{sc.name}.yaml"
+    source = {
+        "bag": str(bag), "scenario_file": str(bag / "scenario.yaml"),
+        "scenario_sha256": hashlib.sha256((bag / "scenario.yaml").read_bytes()).hexdigest()[:16],
+        "shipped_scenario": f"ttb_core/data/scenarios/{sc.name}.yaml" if shipped.is_file() else None,
+        "scenario_name": sc.name, "wear_km": float(sc.section("contact").get("wear_km") or 0.0),
+        "wheel": sc.section("contact").get("wheel"), "run_json": info is not None,
+    }
+    return {"scenario": scenario, "summary": summary, "series": series, "source": source}
+
+
+def _analyse_job(args):
+    scenario, bag = args
+    try:
+        return analyse_bag(scenario, bag)
+    except Exception as e:             # reported by the caller, the study goes on
+        import traceback
+
+        return {"scenario": scenario, "error": f"{type(e).__name__}: {e}", "traceback": traceback.format_exc()}
+
+
+def analyse_bags(bags: dict[str, Path], jobs: int, echo=print) -> dict[str, dict]:
+    """analyse_bag for every bag, in up to ``jobs`` worker processes (spawned: no inherited state)."""
+    items = list(bags.items())
+    if not items:
+        return {}
+    if jobs <= 1 or len(items) == 1:
+        results = []
+        for it in items:
+            echo(f"ttb study: analysing {it[0]} ({it[1]})")
+            results.append(_analyse_job(it))
+    else:
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor
+
+        echo(f"ttb study: analysing {', '.join(k for k, _ in items)} ({min(jobs, len(items))} processes)")
+        with ProcessPoolExecutor(max_workers=min(jobs, len(items)), mp_context=mp.get_context("spawn")) as ex:
+            results = list(ex.map(_analyse_job, items))
+    return {r["scenario"]: r for r in results}
+
+
+def static_bridge_deflection() -> dict | None:
+    """The static CRH2C train on the paper bridge (the numbers of ``ttb bridge static --train crh2c``)."""
+    try:
+        from ttb_core.bridge.paper_bridge import TRAINS, build_paper_bridge
+
+        br = build_paper_bridge()
+        st = br.static_train(TRAINS["crh2c"]())
+        mon, env = st["monitors_at_position"], st["envelope_over_positions"]
+        return {"main_span_mid_vertical_disp_mm": 1e3 * mon["main_mid_z"],
+                "main_span_mid_lateral_disp_mm": 1e3 * mon["main_mid_y"],
+                "side_span_mid_vertical_disp_max_over_positions_mm":
+                    1e3 * min(env["side_left_mid_z"][0], env["side_right_mid_z"][0]),
+                "front_axle_x_m": st["front_axle_x_m"]}
+    except Exception:                  # the report then quotes docs/bridge.md
+        return None
+
+
+# ------------------------------------------------------------------------------------------ the study
+def study_paper(out: str | Path = DEFAULT_OUT, jobs: int | None = None, duration_s: float | None = None,
+                bags_dir: str | Path | None = None, scenarios=PAPER_SCENARIOS, domain_base: int | None = None,
+                echo=print, command: str | None = None) -> int:
+    """The whole study; returns the exit code (0: every scenario ran and was analysed, 1 otherwise)."""
+    from ttb_core.analysis.study import SUMMARY_KEYS
+
+    scenarios = tuple(scenarios)
+    unknown = [s for s in scenarios if s not in PAPER_SCENARIOS]
+    if unknown or not scenarios:
+        raise StudyError(f"--scenarios {','.join(scenarios)}: expected some of {', '.join(PAPER_SCENARIOS)}")
+    jobs = default_jobs() if jobs is None else int(jobs)
+    if jobs < 1:
+        raise StudyError(f"--jobs {jobs}: expected an integer >= 1")
+    if duration_s is not None and not duration_s > 0:
+        raise StudyError(f"--duration {duration_s}: expected a positive number of seconds")
+    if bags_dir is not None and duration_s is not None:
+        raise StudyError("--duration applies to new runs only; it cannot be combined with --bags")
+    if bags_dir is not None and not Path(bags_dir).is_dir():
+        raise StudyError(f"--bags {bags_dir}: no such directory")
+    out = prepare_out(out)
+    t0 = time.monotonic()
+    commit = git_commit()
+    if bags_dir is not None:
+        runs = reuse_bags(scenarios, Path(bags_dir))
+        for r in runs.values():
+            echo(f"ttb study: {r.scenario}: " + (f"reusing {r.bag}" if r.ok else f"MISSING: {r.tail[0]}"))
+    else:
+        echo(f"ttb study: {len(scenarios)} runs, at most {jobs} at a time"
+             + (f", shortened to {duration_s:g} s each" if duration_s else "") + f"; output {out}")
+        runs = run_scenarios(scenarios, out, jobs, duration_s, domain_base, echo=echo)
+    ok_bags = {sc: r.bag for sc, r in runs.items() if r.ok}
+    results = analyse_bags(ok_bags, jobs, echo=echo)
+    failures = []
+    for sc, r in runs.items():
+        if not r.ok:
+            failures.append({"scenario": sc, "stage": "bag" if r.reused else "run", "exit_code": r.returncode,
+                             "log": str(r.log) if r.log else None, "tail": r.tail})
+    for sc, res in list(results.items()):
+        if "error" in res:
+            echo(f"ttb study: FAILED analysing {sc}: {res['error']}")
+            failures.append({"scenario": sc, "stage": "analysis", "exit_code": None, "log": None,
+                             "tail": res["traceback"].splitlines()[-LOG_TAIL_LINES:]})
+            del results[sc]
+    results = {sc: results[sc] for sc in scenarios if sc in results}
+    summaries = {sc: res["summary"] for sc, res in results.items()}
+    for s in summaries.values():
+        missing = [k for k in SUMMARY_KEYS if k not in s]
+        assert not missing, f"summary without {missing}"
+    (out / "summary.json").write_text(json.dumps(summaries, indent=1, default=_json_default) + "\n")
+    echo(f"ttb study: summary  {out / 'summary.json'}")
+    figures: list[Path] = []
+    if results:
+        from .study_figures import make_figures
+
+        figures = make_figures(results, out / "figures", commit)
+        echo(f"ttb study: figures  {out / 'figures'} ({len(figures)} PNG)")
+    static = static_bridge_deflection()
+    report = write_report(summaries, {sc: res["source"] for sc, res in results.items()}, failures, static, commit,
+                          command or "ttb study paper", scenarios=scenarios, figures=[f.name for f in figures],
+                          wall_s=time.monotonic() - t0, runs={sc: r for sc, r in runs.items()})
+    (out / "report.md").write_text(report)
+    echo(f"ttb study: report   {out / 'report.md'}")
+    for f in failures:
+        echo(f"ttb study: FAILED {f['scenario']} ({f['stage']}, exit code {f['exit_code']})"
+             + (f", log {f['log']}" if f["log"] else ""))
+    return 1 if failures else 0
+
+
+def _json_default(o):
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, Path):
+        return str(o)
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+# ------------------------------------------------------------------------------------------ report
+SUBSTITUTIONS = (
+    ("wheel profile", "S1002 (EN 13715) in place of the CRH2C's LMA tread, which has no public definition "
+                      "(docs/geometry.md)."),
+    ("rail profile", "CHN60 reconstructed: R300 / R80 / R13 arcs and a 1:20 flank, the 60E1 R300 and R80 arc "
+                     "extents scaled by one common factor to the published 73 mm head width (docs/geometry.md)."),
+    ("hollow wear", "our hollow-wear shape model: the paper's maximum depths 0.34 / 0.52 / 0.64 / 0.72 mm at "
+                    "83,000 / 132,000 / 169,000 / 192,000 km, a skewed bump over -20..+20 mm about the rolling "
+                    "circle peaking at +3 mm, the flange worn 10 % of that (docs/geometry.md, hollow wear model)."),
+    ("vehicle", "CRH380A / CRH2-family vehicle parameters for the 8-car T+M+M+M+M+M+M+T CRH2C-type train, 50 DOF "
+                "per car; unpublished items assumed (docs/vehicle.md)."),
+    ("bridge", "the sections of the girder, arch ribs, hangers and bearings are assumed (the paper gives none; "
+               "docs/bridge.md), Craig-Bampton reduced to 0-50 Hz, 2 % Rayleigh damping."),
+)
+STATIC_DOCS = {"main_span_mid_vertical_disp_mm": -7.25, "side_span_mid_vertical_disp_max_over_positions_mm": -4.18,
+               "main_span_mid_lateral_disp_mm": 0.049}
+
+
+def _f(v, nd: int = 4) -> str:
+    if v is None:
+        return "n/a"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    v = float(v)
+    if not math.isfinite(v):
+        return str(v)
+    if v != 0 and (abs(v) < 1e-3 or abs(v) >= 1e6):
+        return f"{v:.{nd - 1}e}"
+    return f"{v:.{nd}g}"
+
+
+def _pct(v) -> str:
+    return "n/a" if v is None else f"{v:+.1f} %"
+
+
+def _cell(text: str) -> str:
+    """Text for a markdown table cell (a literal '|' would end the cell)."""
+    return str(text).replace("|", "\\|")
+
+
+def _met(m) -> str:
+    return "not evaluable" if m is None else ("**met**" if m else "**not met**")
+
+
+def new_and_worn(summaries: dict, sources: dict) -> tuple[str | None, str | None]:
+    """The scenario with new wheels (least wear) and the most worn one among those analysed."""
+    if not summaries:
+        return None, None
+    by_wear = sorted(summaries, key=lambda s: sources.get(s, {}).get("wear_km", 0.0))
+    new = by_wear[0] if sources.get(by_wear[0], {}).get("wear_km", 0.0) == 0.0 else None
+    worn = by_wear[-1] if sources.get(by_wear[-1], {}).get("wear_km", 0.0) > 0.0 else None
+    return new, worn
+
+
+def write_report(summaries: dict, sources: dict, failures: list[dict], static: dict | None, commit: str,
+                 command: str, scenarios=PAPER_SCENARIOS, figures=(), wall_s: float | None = None,
+                 runs: dict | None = None) -> str:
+    """report.md: the paper's values beside ours (new and worn 192,000 km), trends, limits, substitutions.
+    ``summaries``: {scenario: study_summary}; ``sources``: {scenario: {bag, scenario_file, wear_km, ...}}."""
+    from ttb_core.analysis.study import (PAPER_PSD_PEAKS_HZ, PAPER_SOURCE, PAPER_WEAR_KM, REFERENCE_LIMITS,
+                                         SUMMARY_KEYS, check_limits, check_trends, compare_psd_peaks,
+                                         compare_with_paper)
+
+    new, worn = new_and_worn(summaries, sources)
+    sn, sw = summaries.get(new) if new else None, summaries.get(worn) if worn else None
+    L: list[str] = []
+    w = L.append
+    w("# Paper study: new versus hollow-worn wheels\n")
+    w(f"Reproduction of {PAPER_SOURCE}: new S1002 wheels against hollow wear after "
+      f"{', '.join(f'{k / 1000:g}k' for k in PAPER_WEAR_KM[1:])} km.\n")
+    w(f"- command: `{command}`")
+    w(f"- written: {_dt.datetime.now().astimezone().isoformat(timespec='seconds')}")
+    w(f"- git commit: `{commit}`")
+    if wall_s is not None:
+        w(f"- study wall time: {wall_s:.0f} s")
+    w(f"- new wheels column: **{new or 'n/a'}**; worn column: **{worn or 'n/a'}**")
+    w("")
+    # runs
+    w("## Runs and sources\n")
+    w("Every number below comes from one of these bags; the scenario file is the resolved copy the run wrote "
+      "beside its bag (its SHA-256 prefix given), made from the shipped scenario.\n")
+    w("| scenario | wear [km] | bag directory | scenario file (sha256) | shipped scenario | steps | sim time [s] "
+      "| wall time [s] | status |")
+    w("|---|---|---|---|---|---|---|---|---|")
+    failed = {f["scenario"]: f for f in failures}
+    shortened = []
+    for sc in scenarios:
+        src, s = sources.get(sc, {}), summaries.get(sc)
+        r = (runs or {}).get(sc)
+        if s is None:
+            f = failed.get(sc, {})
+            w(f"| {sc} | | {getattr(r, 'bag', '') or ''} | | | | | | FAILED ({f.get('stage', 'n/a')}, exit code "
+              f"{f.get('exit_code')}) |")
+            continue
+        full = s.get("n_steps_full_run")
+        status = "ok" + (" (reused bag)" if getattr(r, "reused", False) else "")
+        if s.get("shortened"):
+            status += f", shortened ({s['steps']} of {full} steps)"
+            shortened.append(sc)
+        if s.get("run_aborted"):
+            status += f", aborted: {s['run_aborted']}"
+        w(f"| {sc} | {src.get('wear_km', 0):,.0f} | `{src.get('bag')}` | `{src.get('scenario_file')}` "
+          f"({src.get('scenario_sha256', '')}) | `{src.get('shipped_scenario')}` | {s['steps']} | "
+          f"{s['sim_time_s']:.4f} | {_f(s['wall_time_s'], 4)} | {status} |")
+    w("")
+    if shortened:
+        w(f"**Shortened runs** ({', '.join(shortened)}): fewer steps than the full run, so not a whole passage of the "
+          "train over the bridge; the bridge values and the comparison with the paper below are not those of the "
+          "paper's case (a pipeline check only).\n")
+    if failures:
+        w("### Failed\n")
+        for f in failures:
+            w(f"- **{f['scenario']}** ({f['stage']}): exit code {f['exit_code']}" + (f", log `{f['log']}`" if f['log'] else ""))
+            if f["tail"]:
+                w("\n  ```")
+                for line in f["tail"]:
+                    w(f"  {line}")
+                w("  ```")
+        w("")
+    # paper comparison
+    w("## Our values beside the paper's\n")
+    w(f"Paper: {PAPER_SOURCE}. Differences are ours - paper, absolute and in % of the paper's value; "
+      f"'change' is worn against new. New = `{new}`, worn = `{worn}` (bags in the table above).\n")
+    w("| quantity | unit | paper new | ours new | diff | diff % | paper worn | ours worn | diff | diff % "
+      "| paper change | our change | paper's statement |")
+    w("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for row in compare_with_paper(sn, sw):
+        w(f"| {row['metric']} | {row['unit']} | {row['paper_new']:g} | {_f(row['ours_new'])} | {_f(row['diff_new'])} "
+          f"| {_pct(row['diff_new_percent'])} | {row['paper_worn']:g} | {_f(row['ours_worn'])} | "
+          f"{_f(row['diff_worn'])} | {_pct(row['diff_worn_percent'])} | {_pct(row['paper_change_percent'])} | "
+          f"{_pct(row['ours_change_percent'])} | {row['note']} |")
+    w("")
+    w("'paper change' is computed from the paper's two values (its text states +23.1 % for the vertical "
+      "acceleration, where 0.0525 -> 0.0643 m/s^2 is +22.5 %). The displacements ('about') are read from the paper's "
+      "figures; it gives them for both wheel states.\n")
+    res = None if sn is None else sn.get("psd_resolution_hz")
+    w(f"### Acceleration PSD peaks (main-span mid, 0-30 Hz; resolution {_f(res)} Hz)\n")
+    for d in ("vertical", "lateral"):
+        paper, note = PAPER_PSD_PEAKS_HZ[d]
+        w(f"{d.capitalize()}: paper peaks {', '.join(f'{f:g}' for f in paper)} Hz ({note}).\n")
+        w("| paper peak [Hz] | ours new, nearest [Hz] | diff [Hz] | diff % | within resolution | "
+          "ours worn, nearest [Hz] | diff [Hz] | diff % | within resolution |")
+        w("|---|---|---|---|---|---|---|---|---|")
+        for a, b in zip(compare_psd_peaks(sn, d), compare_psd_peaks(sw, d)):
+            w(f"| {a['paper_hz']:g} | {_f(a['ours_nearest_hz'])} | {_f(a['diff_hz'])} | {_pct(a['diff_percent'])} | "
+              f"{_f(a['within_resolution'])} | {_f(b['ours_nearest_hz'])} | {_f(b['diff_hz'])} | "
+              f"{_pct(b['diff_percent'])} | {_f(b['within_resolution'])} |")
+        w("")
+        for sc in scenarios:
+            if sc in summaries:
+                pk = summaries[sc].get(f"bridge_{d}_acc_psd_peaks_hz") or []
+                w(f"- {sc}: our {d} peaks " + (", ".join(f"{f:.2f}" for f in pk) + " Hz" if pk else "none (no response)"))
+        w("")
+    w("### Train-passage lines (v / 180 m, k v / 25 m) against our PSD peaks\n")
+    w("A line is matched when one of our peaks (every peak passing the prominence rule) lies within one "
+      "resolution of it.\n")
+    cols = [sc for sc in (new, worn) if sc]
+    w("| line | f [Hz] | " + " | ".join(f"{sc} vertical | {sc} lateral" for sc in cols) + " |")
+    w("|---|---|" + "---|---|" * len(cols))
+    base = (sn or sw or {}).get("train_passage_lines", [])
+    for i, ln in enumerate(base):
+        cells = []
+        for sc in cols:
+            r = summaries[sc]["train_passage_lines"][i]
+            for d in ("vertical", "lateral"):
+                near = r[f"{d}_nearest_peak_hz"]
+                cells.append(("matched" if r[f"{d}_peak_within_resolution"] else "no") +
+                             (f" ({near:.2f})" if near is not None else ""))
+        w(f"| {ln['line']} | {ln['f_hz']:.3f} | " + " | ".join(cells) + " |")
+    w("")
+    # trends
+    w("## The paper's trends\n")
+    w(f"New (`{new}`) against worn (`{worn}`).\n")
+    w("| trend (paper) | criterion | ours | verdict |")
+    w("|---|---|---|---|")
+    for t in check_trends(sn, sw):
+        w("| " + " | ".join(_cell(x) for x in (t["trend"], t["criterion"], t["ours"], _met(t["met"]))) + " |")
+    w("")
+    # all scenarios
+    w("## Peak values versus mileage\n")
+    present = [sc for sc in scenarios if sc in summaries]
+    w("| quantity | " + " | ".join(f"{sc} ({sources.get(sc, {}).get('wear_km', 0) / 1000:g}k km)" for sc in present) + " |")
+    w("|---|" + "---|" * len(present))
+    for k in SUMMARY_KEYS:
+        vals = [summaries[sc].get(k) for sc in present]
+        if k.endswith("_peaks_hz"):
+            cells = [", ".join(f"{f:.2f}" for f in v) if v else "none" for v in vals]
+        else:
+            cells = [_f(v) for v in vals]
+        w(f"| {k} | " + " | ".join(cells) + " |")
+    w("")
+    # limits
+    w("## Reference limits\n")
+    w("| quantity | limit | standard / source | note |")
+    w("|---|---|---|---|")
+    for quantity, _key, limit, op, std, note in REFERENCE_LIMITS:
+        w(f"| {quantity} | {op} {limit:g} | {std} | {_cell(note)} |")
+    w("")
+    w("Checked (2 m means for Q/P, dP/P and H; car-body accelerations unfiltered max |a| over the cars' centre, "
+      "front and rear points; Sperling max over the cars and the 5 s windows; deck acceleration max |a| over the "
+      "girder and track-line vertical monitors):\n")
+    w("| quantity | standard | limit | " + " | ".join(present) + " |")
+    w("|---|---|---|" + "---|" * len(present))
+    checks = {sc: check_limits(summaries[sc]) for sc in present}
+    for i, (quantity, _key, limit, op, std, _note) in enumerate(REFERENCE_LIMITS):
+        cells = []
+        for sc in present:
+            c = checks[sc][i]
+            cells.append("n/a" if c["ok"] is None else f"{_f(c['value'])} " + ("ok" if c["ok"] else "**EXCEEDED**"))
+        w(f"| {quantity} | {std} | {op} {limit:g} | " + " | ".join(cells) + " |")
+    w("")
+    # substitutions
+    w("## Model substitutions\n")
+    for what, text in SUBSTITUTIONS:
+        w(f"- **{what}**: {text}")
+    st = static or STATIC_DOCS
+    src = ("computed for this report with the code of `ttb bridge static --train crh2c`" if static
+           else "from docs/bridge.md (the static computation was not available)")
+    w(f"- **bridge stiffness consequence**: the static 8-car CRH2C train gives a main-span midspan vertical "
+      f"deflection of {st['main_span_mid_vertical_disp_mm']:.2f} mm (girder axis) and a side-span largest "
+      f"downward deflection of {st['side_span_mid_vertical_disp_max_over_positions_mm']:.2f} mm in our model "
+      f"({src}), against the paper's dynamic peaks of about 3.6 mm and 2 mm: our assumed bridge is about "
+      f"{abs(st['main_span_mid_vertical_disp_mm']) / 3.6:.1f} times as flexible in the main span, so our "
+      "displacements are not expected to match the paper's.")
+    w("")
+    w("Definitions of every quantity (signal, filter, mean, limit): docs/study.md.")
+    if figures:
+        w("\n## Figures\n")
+        for f in figures:
+            w(f"- `figures/{f}`")
+    notes = [(sc, n) for sc in present for n in summaries[sc].get("notes", [])]
+    if notes:
+        w("\n## Notes\n")
+        for sc, n in notes:
+            w(f"- {sc}: {n}")
+    return "\n".join(L) + "\n"
