@@ -14,7 +14,7 @@ from ttb_core.cosim.model import build_model
 from ttb_core.cosim.runner import (DATA_TOPICS, T_ACK, T_CLOCK, T_CONTROL, T_EVENTS, T_STEP, T_WHEELSETS,
                                    run_monolithic)
 from ttb_nodes.bag import read_recording
-from ttb_nodes.launcher import run_node_set
+from ttb_nodes.launcher import RunError, run_node_set
 from ttb_nodes.subsystem_nodes import ContactNode
 
 PER_STEP = (T_STEP, *DATA_TOPICS)
@@ -139,6 +139,8 @@ def test_a_hung_node_aborts_the_run_within_the_deadline_naming_it(tmp_path, doma
     assert not r.ok and r.steps_done == 50
     assert r.aborted.startswith("step 50: node 'contact' is silent: no /ttb/contact_forces for step 50 within 1 s")
     assert "waiting on it: logger, track_bridge, vehicle" in r.aborted
+    doc = json.loads((r.out_dir / "run.json").read_text())
+    assert doc["aborted"] == r.aborted and doc["steps_done"] == 50 and doc["n_steps"] == 500
     rec = read_recording(r.out_dir)                       # the bag written so far stays readable
     assert rec.arrays()[T_WHEELSETS]["step"].tolist() == list(range(51))
     assert rec.arrays()["/ttb/contact_forces"]["step"].tolist() == list(range(50))
@@ -208,3 +210,24 @@ def test_use_sim_time_nodes_follow_the_clock(tmp_path, domain_id, short_scenario
     shown = [now for _, now in seen]
     assert set(shown[1:]) <= set(published) and shown[-1] >= published[-2]
     assert all(b >= a for a, b in zip(shown, shown[1:]))
+
+
+class FailingContactNode(ContactNode):
+    """A contact node whose solver raises at step 20 (a physics failure inside a callback)."""
+
+    def _try_solve(self) -> None:
+        if self._wheelsets is not None and self._rails is not None and self._wheelsets.step == 20:
+            raise FloatingPointError("contact step 20: injected failure")
+        super()._try_solve()
+
+
+def test_a_node_that_raises_ends_the_run_with_the_error_and_run_json_records_it(tmp_path, domain_id):
+    raw = quick_raw()
+    raw["duration_s"] = 0.01
+    sc = scenario_from(raw)
+    factories = {"contact": lambda model, dt_ns, ctx: FailingContactNode(model.contact, dt_ns, context=ctx)}
+    with pytest.raises(RunError, match="run aborted at step 20: FloatingPointError: contact step 20: injected"):
+        run_node_set(sc, out=tmp_path / "raised", rerun="none", domain_id=domain_id, factories=factories)
+    doc = json.loads((tmp_path / "raised" / "run.json").read_text())
+    assert doc["steps_done"] == 20 and "FloatingPointError" in doc["aborted"]
+    assert read_recording(tmp_path / "raised").arrays()["/ttb/contact_forces"]["step"].tolist() == list(range(20))

@@ -199,6 +199,8 @@ def run_node_set(scenario: Scenario, out=None, processes: str = "one", rerun: st
         except BaseException as e:                     # a node raised: abort cleanly, then report it
             clock._abort(f"{type(e).__name__} in a node callback: {e}")
             spin_until(executor, nodes, lambda: False, timeout_s=0.5)
+            result.steps_done, result.aborted = clock.step, clock.abort_reason
+            result.wall_s = time.monotonic() - (clock.t_start or clock.t_created)
             raise RunError(f"run aborted at step {clock.step}: {type(e).__name__}: {e}") from e
         if clock.finished is None:                     # a child died before the deadline noticed it
             dead = ", ".join(f"{k} (exit code {p.returncode})" for k, p in procs.items() if p.poll() is not None)
@@ -219,16 +221,22 @@ def run_node_set(scenario: Scenario, out=None, processes: str = "one", rerun: st
         for n in nodes + extra:
             n.destroy_node()
         rclpy.shutdown(context=ctx)
-    rrd = out_dir / f"{scenario.name}.rrd"
+        _finish_result(result, nodes, procs, model.dt)       # also when the run aborted with an exception
+    return result
+
+
+def _finish_result(result: RunResult, nodes, procs, dt: float) -> None:
+    """The .rrd path, each node's callback time (children write theirs at exit) and run.json."""
+    out_dir = result.out_dir
+    rrd = out_dir / f"{result.scenario.name}.rrd"
     result.rrd_path = rrd if rrd.exists() else None
     busy = {n.role: dict(n.busy_s) for n in nodes if getattr(n, "role", "") in BUSY_ROLES}
-    for role in procs:                                   # per-node children write theirs at exit
+    for role in procs:
         f = out_dir / f"timing-{role}.json"
         if f.is_file():
             busy[role] = json.loads(f.read_text())
     result.node_busy_s = busy
-    write_run_json(result, model.dt)
-    return result
+    write_run_json(result, dt)
 
 
 BUSY_ROLES = (VEHICLE, TRACK_BRIDGE, CONTACT, LOGGER)
