@@ -682,6 +682,20 @@ class KPContact:
             raise ValueError(f"contact: forward speed vx of wheelset {int(bad[0])} = {ws.vx[bad[0]]!r} m/s: must "
                              f"be > 0 (creepages are relative to V)")
 
+    def static_lateral_creep_coefficients(self) -> np.ndarray:
+        """f22 = sum over the static patches of G a b C22(a/b) per wheel [N] (Kalker's linear theory, the initial
+        slope of FASTSIM): the lateral creep force per unit lateral creepage at the static state."""
+        from .kalker import creep_coefficients
+        n = self.nws
+        ws = WheelsetStates.zeros(0, 0.0, n, vx=np.ones(n))
+        rails = RailStates.zeros(0, 0.0, 2 * n)
+        _, patches, _ = self.solve(ws, rails)
+        g_mod = self.e / (2.0 * (1.0 + self.nu))
+        c22 = creep_coefficients(patches.a / patches.b, self.nu)[..., 1]
+        out = np.zeros(2 * n)
+        np.add.at(out, patches.wheel.astype(np.int64), g_mod * patches.a * patches.b * c22)
+        return out
+
     def _evaluate_group(self, group, ws, rails) -> int:
         """KP + FASTSIM for the wheels of one group (one table, a block of wheelsets); results in its work."""
         tab, wsi, wi, work = group
