@@ -4,12 +4,18 @@ Band storage (all symmetric matrices): ``lb[i, d] = A[i + d, i]`` for d = 0..kd 
 lower band form, i.e. LAPACK's column-major lower storage read row-major). A Cholesky factor is stored the
 same way with its diagonal replaced by the reciprocal. Several independent systems (components) are packed
 one after the other: component c owns rows off[c] .. off[c + 1] - 1 and has its own half-bandwidth.
+The per-step solves with the Newmark effective matrix use its L D L^T form stored by rows (``ldl_solve``).
+
+Speed notes (these kernels run every step): index arrays of the sparse (CSR / CSC) operators are unsigned,
+so that numba emits no negative-index wrap-around test per access; loops whose length is a small half-bandwidth
+are compiled with it as a constant (``LDL_KD``), which lets LLVM unroll them.
 """
 from __future__ import annotations
 
 import math
 
 import numba as nb
+from numba import literal_unroll
 import numpy as np
 
 SQRT_HALF = 1.0 / math.sqrt(2.0)
@@ -72,37 +78,77 @@ def solve_all(lt, comp_off, comp_kd, b):
         band_solve(lt, comp_off[c], comp_off[c + 1] - comp_off[c], comp_kd[c], b)
 
 
-@nb.njit(cache=True, fastmath=True)
-def csr_matvec(data, indices, indptr, x, y, alpha):
-    """y += alpha A x for A in CSR form."""
-    for i in range(indptr.size - 1):
-        acc = 0.0
-        for p in range(indptr[i], indptr[i + 1]):
-            acc += data[p] * x[indices[p]]
-        y[i] += alpha * acc
+LDL_KD = (2, 4, 6, 8, 10, 12, 14, 16)     # half-bandwidths compiled as constants (the factor is padded up to one)
+
+
+def ldl_padded_kd(kd: int) -> int:
+    """The half-bandwidth ``ldl_solve`` runs with for a factor of half-bandwidth kd (zero-padded up to LDL_KD)."""
+    return next((k for k in LDL_KD if k >= kd), int(kd))
+
+
+@nb.njit(cache=True, fastmath={"contract"})
+def _ldl_solve_kd(lr, dinv, b, kd):
+    """In place b <- A^-1 b for one component, A = L D L^T, L unit lower triangular of half-bandwidth kd stored by
+    rows, lr[i, d] = L[i, i - d] (d = 1..kd), dinv = 1 / diag(D):
+        z_i = b_i - sum_d L[i, i-d] z_{i-d},   w = D^-1 z,   x_j = w_j - sum_d L[j+d, j] x_{j+d}.
+    The substitutions are latency-bound; the nearest term comes last, and called with a constant kd (``ldl_solve``)
+    the inner loops are unrolled (about 3 x faster than with a run-time length)."""
+    n = b.size
+    for i in range(min(kd, n)):
+        s = b[i]
+        for d in range(i, 0, -1):
+            s -= lr[i, d] * b[i - d]
+        b[i] = s
+    for i in range(kd, n):
+        s = b[i]
+        for d in range(kd, 0, -1):
+            s -= lr[i, d] * b[i - d]
+        b[i] = s
+    for i in range(n):
+        b[i] *= dinv[i]
+    for j in range(n - 1, max(n - 1 - kd, -1), -1):
+        s = b[j]
+        for d in range(n - 1 - j, 0, -1):
+            s -= lr[j + d, d] * b[j + d]
+        b[j] = s
+    for j in range(n - 1 - kd, -1, -1):
+        s = b[j]
+        for d in range(kd, 0, -1):
+            s -= lr[j + d, d] * b[j + d]
+        b[j] = s
 
 
 @nb.njit(cache=True)
-def newmark_step(u, v, a, f, lt_eff, kd_eff, comp_off, m_data, m_ind, m_ptr, c_data, c_ind, c_ptr, a0, a1, a2, a3, h,
-                 rhs, w1, w2):
+def ldl_solve(lrow, dinv, off, n, kd, b):
+    """In place b[off:off+n] <- A^-1 b[off:off+n] (``_ldl_solve_kd``); kd one of LDL_KD runs as a constant.
+    (``literal_unroll`` must be imported by name: numba does not unroll ``nb.literal_unroll``.)"""
+    lr, dv, bb = lrow[off:off + n], dinv[off:off + n], b[off:off + n]
+    done = False
+    for k in literal_unroll(LDL_KD):
+        if k == kd:
+            _ldl_solve_kd(lr, dv, bb, k)
+            done = True
+    if not done:
+        _ldl_solve_kd(lr, dv, bb, kd)
+
+
+@nb.njit(cache=True)
+def ldl_solve_all(lrow, dinv, comp_off, comp_kd, b):
+    """b <- A^-1 b over every component (``ldl_solve``)."""
+    for c in range(comp_kd.size):
+        ldl_solve(lrow, dinv, comp_off[c], comp_off[c + 1] - comp_off[c], comp_kd[c], b)
+
+
+@nb.njit(cache=True)
+def newmark_step(u, v, a, f, lrow, dinv, kd_eff, comp_off, m_diag, m_data, m_ind, m_ptr, c_data, c_ind, c_ptr, a0, a1,
+                 a2, a3, h, rhs, w1, w2):
     """Trapezoidal Newmark (gamma = 1/2, beta = 1/4) over every component, effective matrix prefactorised:
         (K + a0 M + a1 C) u' = f' + M (a0 u + a2 v + a3 a) + C (a1 u + v),
         a' = a0 (u' - u) - a2 v - a3 a,   v' = v + h/2 (a + a').      (u, v, a updated in place)
-    M and C in CSR form (block structure of the components, no coupling between them)."""
-    n = u.size
-    for i in range(n):
-        rhs[i] = f[i]
-        w1[i] = a0 * u[i] + a2 * v[i] + a3 * a[i]
-        w2[i] = a1 * u[i] + v[i]
-    csr_matvec(m_data, m_ind, m_ptr, w1, rhs, 1.0)
-    csr_matvec(c_data, c_ind, c_ptr, w2, rhs, 1.0)
-    for c in range(kd_eff.size):
-        band_solve(lt_eff, comp_off[c], comp_off[c + 1] - comp_off[c], kd_eff[c], rhs)
-    for i in range(n):
-        an = a0 * (rhs[i] - u[i]) - a2 * v[i] - a3 * a[i]
-        v[i] += 0.5 * h * (a[i] + an)
-        a[i] = an
-        u[i] = rhs[i]
+    M and C as for ``newmark_rhs``, the effective matrix as its L D L^T rows (``ldl_solve``)."""
+    newmark_predict(u, v, a, a0, a1, a2, a3, w1, w2)
+    newmark_solve(f, w1, w2, m_diag, m_data, m_ind, m_ptr, c_data, c_ind, c_ptr, lrow, dinv, kd_eff, comp_off, rhs)
+    newmark_finish(u, v, a, rhs, a0, a2, a3, h)
 
 
 @nb.njit(cache=True)
@@ -210,56 +256,79 @@ def cell_field(acc_cells, dof_cell, cz, ct, cy, out):
 
 # ------------------------------------------------------------------------------------ deck-line fields
 @nb.njit(cache=True)
-def line_rows(xq, node_x, seg_lo, seg_hi, w, sw, v, sv, tw, arm_y, arm_z, hermite_z, hermite_y, rz, rt, ry):
+def _segment_element(node_x, lo, hi, x):
+    """The element (e, e + 1) of a segment's nodes lo..hi-1 (sorted) holding x >= node_x[lo]: the last node
+    e <= hi - 2 with node_x[e] <= x (bisection)."""
+    a, b = lo, hi - 2
+    while a < b:
+        mid = (a + b + 1) // 2
+        if node_x[mid] <= x:
+            a = mid
+        else:
+            b = mid - 1
+    return a
+
+
+@nb.njit(cache=True, fastmath=True)
+def line_rows(xq, node_x, seg_lo, seg_hi, w, sw, v, sv, tw, arm_y, arm_z, hermite_z, hermite_y, rz, rt, ry, row_on):
     """Deck-line fields of every mode at positions xq (rows, m columns), like ``LineShapes.at``:
         z = H(w, slope_w) + L(arm_y twist),  y = H(v, slope_v) - L(arm_z twist),  twist = L(twist)
-    (H cubic Hermite or linear, L linear); zero outside every segment, a joint belongs to the next segment."""
+    (H cubic Hermite or linear, L linear); zero outside every segment, a joint belongs to the next segment.
+    row_on[q] (in / out): 1 if row q holds a deck row, 0 if it is zero (a zero row is not cleared again).
+    Returns the number of rows on the deck."""
     m = w.shape[1]
     nseg = seg_lo.size
+    n_on = 0
     for q in range(xq.size):
         x = xq[q]
-        for c in range(m):
-            rz[q, c] = 0.0
-            rt[q, c] = 0.0
-            ry[q, c] = 0.0
         k = -1
         for s in range(nseg):
             if node_x[seg_lo[s]] <= x:
                 k = s
+        if k >= 0 and x > node_x[seg_hi[k] - 1]:
+            k = -1
         if k < 0:
+            if row_on[q]:
+                for c in range(m):
+                    rz[q, c] = 0.0
+                    rt[q, c] = 0.0
+                    ry[q, c] = 0.0
+                row_on[q] = 0
             continue
+        row_on[q] = 1
+        n_on += 1
         lo, hi = seg_lo[k], seg_hi[k]
-        if x > node_x[hi - 1]:
-            continue
+        rzq, rtq, ryq = rz[q], rt[q], ry[q]
         if hi - lo == 1:
             for c in range(m):
-                rz[q, c] = w[lo, c] + arm_y[lo] * tw[lo, c]
-                ry[q, c] = v[lo, c] - arm_z[lo] * tw[lo, c]
-                rt[q, c] = tw[lo, c]
+                rzq[c] = w[lo, c] + arm_y[lo] * tw[lo, c]
+                ryq[c] = v[lo, c] - arm_z[lo] * tw[lo, c]
+                rtq[c] = tw[lo, c]
             continue
-        e = lo
-        while e < hi - 2 and node_x[e + 1] <= x:
-            e += 1
-        i, j = e, e + 1
+        i = _segment_element(node_x, lo, hi, x)
+        j = i + 1
         h = node_x[j] - node_x[i]
         xi = (x - node_x[i]) / h
         x2 = xi * xi
         x3 = x2 * xi
         h1, h2, h3, h4 = 1 - 3 * x2 + 2 * x3, h * (xi - 2 * x2 + x3), 3 * x2 - 2 * x3, h * (x3 - x2)
         l1, l2 = 1.0 - xi, xi
+        ayi, ayj, azi, azj = l1 * arm_y[i], l2 * arm_y[j], l1 * arm_z[i], l2 * arm_z[j]
+        wi, wj, swi, swj, vi, vj, svi, svj, ti_, tj_ = w[i], w[j], sw[i], sw[j], v[i], v[j], sv[i], sv[j], tw[i], tw[j]
         for c in range(m):
-            ti, tj = tw[i, c], tw[j, c]
+            ti, tj = ti_[c], tj_[c]
             if hermite_z:
-                zz = h1 * w[i, c] + h2 * sw[i, c] + h3 * w[j, c] + h4 * sw[j, c]
+                zz = h1 * wi[c] + h2 * swi[c] + h3 * wj[c] + h4 * swj[c]
             else:
-                zz = l1 * w[i, c] + l2 * w[j, c]
+                zz = l1 * wi[c] + l2 * wj[c]
             if hermite_y:
-                yy = h1 * v[i, c] + h2 * sv[i, c] + h3 * v[j, c] + h4 * sv[j, c]
+                yy = h1 * vi[c] + h2 * svi[c] + h3 * vj[c] + h4 * svj[c]
             else:
-                yy = l1 * v[i, c] + l2 * v[j, c]
-            rz[q, c] = zz + l1 * arm_y[i] * ti + l2 * arm_y[j] * tj
-            ry[q, c] = yy - (l1 * arm_z[i] * ti + l2 * arm_z[j] * tj)
-            rt[q, c] = l1 * ti + l2 * tj
+                yy = l1 * vi[c] + l2 * vj[c]
+            rzq[c] = zz + ayi * ti + ayj * tj
+            ryq[c] = yy - (azi * ti + azj * tj)
+            rtq[c] = l1 * ti + l2 * tj
+    return n_on
 
 
 @nb.njit(cache=True)
@@ -339,47 +408,35 @@ def slab_values(x, x0, pitch, n_slab_el, phi_v, pos_slab, u, out):
 
 
 @nb.njit(cache=True)
-def coupling_resultants(sel, m_data, m_ind, m_ptr, a, dof_cell, cz, ct, cy, out):
-    """Rigid-following resultants of the track's relative inertia per cell, over the selected DOFs only:
-    out[c] = sum_{i in sel, cell(i) = c} (cz_i, ct_i, cy_i) (M a)_i."""
-    out[:] = 0.0
-    for q in range(sel.size):
-        i = sel[q]
-        ma = 0.0
-        for p in range(m_ptr[i], m_ptr[i + 1]):
-            ma += m_data[p] * a[m_ind[p]]
-        c = dof_cell[i]
-        out[c, 0] += cz[i] * ma
-        out[c, 1] += ct[i] * ma
-        out[c, 2] += cy[i] * ma
+def wheel0_track(x, side, x0, le, n_el, phi_v, phi_l, e_head, sigma, pos_s, pos_a, pitch, n_slab_el, phi_slab, pos_slab,
+                 a, u, out):
+    """Track channels of the monitor under wheel 0 (at x[0] on rail side[0]): out[0] the rail head z acceleration
+    (``rail_values`` of the acceleration state a), out[1], out[2] the slab centroid z, y (``slab_values`` of u)."""
+    r = np.empty((1, 3))
+    rail_values(x[:1], side[:1], x0, le, n_el, phi_v, phi_l, e_head, sigma, pos_s, pos_a, a, r)
+    sl = np.empty(3)
+    slab_values(x[0], x0, pitch, n_slab_el, phi_slab, pos_slab, u, sl)
+    out[0], out[1], out[2] = r[0, 0], sl[0], sl[1]
+
+
+@nb.njit(cache=True, fastmath=True)
+def _row_dot(r, q):
+    """r . q (a deck row times modal coordinates)."""
+    s = 0.0
+    for c in range(q.size):
+        s += r[c] * q[c]
+    return s
 
 
 @nb.njit(cache=True)
-def base_inertia(sel, m_data, m_ind, m_ptr, acc_cells, dof_cell, cz, ct, cy, f):
-    """f -= M r, r_i = (cz, ct, cy)_i . acc_cells[cell(i)] on the selected DOFs (M symmetric: column i = row i)."""
-    for q in range(sel.size):
-        i = sel[q]
-        c = dof_cell[i]
-        r = cz[i] * acc_cells[c, 0] + ct[i] * acc_cells[c, 1] + cy[i] * acc_cells[c, 2]
-        if r == 0.0:
-            continue
-        for p in range(m_ptr[i], m_ptr[i + 1]):
-            f[m_ind[p]] -= m_data[p] * r
-
-
-@nb.njit(cache=True)
-def add_deck(disp, vel, rz, rt, ry, q, qd, y_side, h_head):
-    """Add the deck's rigid following (z + y_s twist, y - H twist, twist) of every wheel to disp and vel."""
-    m = q.size
+def add_deck(disp, vel, rz, rt, ry, row_on, q, qd, y_side, h_head):
+    """Add the deck's rigid following (z + y_s twist, y - H twist, twist) of every wheel to disp and vel (wheelsets
+    with row_on = 0 are off the deck: zero rows, skipped)."""
     for i in range(rz.shape[0]):
-        zd = td = yd = zv = tv = yv = 0.0
-        for c in range(m):
-            zd += rz[i, c] * q[c]
-            td += rt[i, c] * q[c]
-            yd += ry[i, c] * q[c]
-            zv += rz[i, c] * qd[c]
-            tv += rt[i, c] * qd[c]
-            yv += ry[i, c] * qd[c]
+        if not row_on[i]:
+            continue
+        zd, td, yd = _row_dot(rz[i], q), _row_dot(rt[i], q), _row_dot(ry[i], q)
+        zv, tv, yv = _row_dot(rz[i], qd), _row_dot(rt[i], qd), _row_dot(ry[i], qd)
         for s in range(2):
             w = 2 * i + s
             disp[w, 0] += zd + y_side[w] * td
@@ -391,31 +448,35 @@ def add_deck(disp, vel, rz, rt, ry, q, qd, y_side, h_head):
 
 
 @nb.njit(cache=True)
-def modal_wheel_force(rz, rt, ry, pz, py, pm, y_side, h_head, out):
-    """out = sum over wheelsets i and sides s of rz_i Fz + rt_i (y_s Fz + Mx - H Fy) + ry_i Fy (rail loads)."""
+def deck_heights(rz, rt, row_on, q, y_side, out):
+    """Deck part of the rail heights at every wheel: out[2 i + s] = rz_i q + y_s rt_i q."""
+    for i in range(rz.shape[0]):
+        zd = td = 0.0
+        if row_on[i]:
+            zd, td = _row_dot(rz[i], q), _row_dot(rt[i], q)
+        for s in range(2):
+            out[2 * i + s] = zd + y_side[2 * i + s] * td
+
+
+@nb.njit(cache=True, fastmath=True)
+def modal_wheel_force(rz, rt, ry, row_on, pz, py, pm, y_side, h_head, out):
+    """out = sum over wheelsets i and sides s of rz_i Fz + rt_i (y_s Fz + Mx - H Fy) + ry_i Fy (rail loads);
+    wheelsets with row_on = 0 (off the deck) contribute nothing."""
     m = out.size
     for c in range(m):
         out[c] = 0.0
     for i in range(rz.shape[0]):
+        if not row_on[i]:
+            continue
         sz = pz[2 * i] + pz[2 * i + 1]
         sy = py[2 * i] + py[2 * i + 1]
         st = y_side[2 * i] * pz[2 * i] + y_side[2 * i + 1] * pz[2 * i + 1] + pm[2 * i] + pm[2 * i + 1] - h_head * sy
+        rzi, rti, ryi = rz[i], rt[i], ry[i]
         for c in range(m):
-            out[c] += rz[i, c] * sz + rt[i, c] * st + ry[i, c] * sy
+            out[c] += rzi[c] * sz + rti[c] * st + ryi[c] * sy
 
 
-@nb.njit(cache=True)
-def cells_transpose(gz, gt, gy, on, res, out, alpha):
-    """out += alpha sum_{c in on} (gz_c res_c0 + gt_c res_c1 + gy_c res_c2)."""
-    m = out.size
-    for k in range(on.size):
-        c = on[k]
-        r0, r1, r2 = alpha * res[c, 0], alpha * res[c, 1], alpha * res[c, 2]
-        for j in range(m):
-            out[j] += gz[c, j] * r0 + gt[c, j] * r1 + gy[c, j] * r2
-
-
-@nb.njit(cache=True)
+@nb.njit(cache=True, fastmath=True)
 def cells_apply(gz, gt, gy, on, q, acc):
     """acc[c] = (gz_c q, gt_c q, gy_c q) for the cells on the bridge."""
     m = q.size
@@ -442,6 +503,103 @@ def hold_step(q, qd, f, fp, p11, p12, p21, p22, g01, g02, g11, g12, omega, zeta,
 
 
 @nb.njit(cache=True)
+def bridge_predict(q, qd, qdd, f_next, omega, zeta, a0, a1, a2, a3, w1q, rq):
+    """Trapezoidal predictor of the bridge (unit modal masses): w1q = a0 q + a2 q' + a3 q'' (inertia term),
+    rq = f' + w1q + 2 zeta omega (a1 q + q') (the modal right-hand side at t_{k+1})."""
+    for c in range(q.size):
+        w1 = a0 * q[c] + a2 * qd[c] + a3 * qdd[c]
+        w1q[c] = w1
+        rq[c] = f_next[c] + w1 + 2.0 * zeta[c] * omega[c] * (a1 * q[c] + qd[c])
+
+
+@nb.njit(cache=True)
+def bridge_finish(q, qd, qdd, q_new, a0, a2, a3, h):
+    """q'' <- a0 (q' - q) - a2 q' - a3 q'',  q' <- q' + h/2 (q'' + q''_new),  q <- q_new (in place)."""
+    for c in range(q.size):
+        an = a0 * (q_new[c] - q[c]) - a2 * qd[c] - a3 * qdd[c]
+        qd[c] += 0.5 * h * (qdd[c] + an)
+        qdd[c] = an
+        q[c] = q_new[c]
+
+
+@nb.njit(cache=True)
+def bridge_acceleration(f, q, qd, omega, zeta, out):
+    """out = f - 2 zeta omega q' - omega^2 q (modal acceleration without the track's relative inertia)."""
+    for c in range(q.size):
+        out[c] = f[c] - 2.0 * zeta[c] * omega[c] * qd[c] - omega[c] * omega[c] * q[c]
+
+
+@nb.njit(cache=True, fastmath=True)
+def bridge_monitor(phi_mon, q, qdd, rz, rt, ry, on, y_s, h_slab, out):
+    """Bridge channels of the monitor: out[:n] = Phi_mon q, out[n:2n] = Phi_mon q'' (n monitor points); returns the
+    deck's part of the rail acceleration, slab z and slab y under the wheel with rows rz, rt, ry (zero unless on):
+    (rz + y_s rt) q'', rz q, ry q - h_slab rt q."""
+    n = phi_mon.shape[0]
+    for i in range(n):
+        out[i] = _row_dot(phi_mon[i], q)
+        out[n + i] = _row_dot(phi_mon[i], qdd)
+    if not on:
+        return 0.0, 0.0, 0.0
+    acc = _row_dot(rz, qdd) + y_s * _row_dot(rt, qdd)
+    return acc, _row_dot(rz, q), _row_dot(ry, q) - h_slab * _row_dot(rt, q)
+
+
+@nb.njit(cache=True)
+def min_max(x):
+    """(min, max) of x."""
+    lo = hi = x[0]
+    for i in range(1, x.size):
+        lo = min(lo, x[i])
+        hi = max(hi, x[i])
+    return lo, hi
+
+
+@nb.njit(cache=True)
+def step_inputs(x, vx, dt, pk, p_prev, z_tr, z_prev, x_next, xw, pe, z_pred):
+    """Extrapolations of one step: x' = x + vx dt per wheelset (xw per wheel), rail loads P~ = 2 P_k - P_{k-1}
+    (3, n_wheels), rail heights z~ = 2 z_k - z_{k-1}. Returns max x'."""
+    x_max = -np.inf
+    for i in range(x.size):
+        xn = x[i] + vx[i] * dt
+        x_next[i] = xn
+        xw[2 * i] = xn
+        xw[2 * i + 1] = xn
+        x_max = max(x_max, xn)
+    for r in range(3):
+        for w in range(pk.shape[1]):
+            pe[r, w] = 2.0 * pk[r, w] - p_prev[r, w]
+    for w in range(z_tr.size):
+        z_pred[w] = 2.0 * z_tr[w] - z_prev[w]
+    return x_max
+
+
+@nb.njit(cache=True)
+def apply_correction(y, corr, q_new, q_corr, pt, p_pred, dp):
+    """The interface-Jacobian increment on the step: y += corr (then corr = 0, ready for the next step),
+    q' += q'_corr, and the track's own estimate of the vertical rail loads pt = P~ + dP."""
+    for i in range(y.size):
+        y[i] += corr[i]
+        corr[i] = 0.0
+    for c in range(q_new.size):
+        q_new[c] += q_corr[c]
+    for w in range(pt.size):
+        pt[w] = p_pred[w] + dp[w]
+
+
+@nb.njit(cache=True)
+def rail_outputs(disp, vel, z_ref, out):
+    """The RailStates arrays (rows of out): y, z, roll, vy, vz, roll_rate per wheel from the rail head states
+    (disp, vel: z, y, roll) and the reference heights; rows 6, 7 hold the irregularities y, z (added)."""
+    for w in range(z_ref.size):
+        out[0, w] = disp[w, 1] + out[6, w]
+        out[1, w] = disp[w, 0] - z_ref[w] + out[7, w]
+        out[2, w] = disp[w, 2]
+        out[3, w] = vel[w, 1]
+        out[4, w] = vel[w, 0]
+        out[5, w] = vel[w, 2]
+
+
+@nb.njit(cache=True)
 def newmark_predict(u, v, a, a0, a1, a2, a3, w1, w2):
     """w1 = a0 u + a2 v + a3 a (mass term), w2 = a1 u + v (damping term) of the trapezoidal rule."""
     for i in range(u.size):
@@ -449,15 +607,28 @@ def newmark_predict(u, v, a, a0, a1, a2, a3, w1, w2):
         w2[i] = a1 * u[i] + v[i]
 
 
+@nb.njit(cache=True, fastmath=True)
+def newmark_rhs(f, w1, w2, m_diag, m_data, m_ind, m_ptr, c_data, c_ind, c_ptr, rhs, lo, hi):
+    """rhs_i = f_i + (M w1)_i + (C w2)_i for rows lo..hi-1: C in CSR form (unsigned indices), M diagonal m_diag if
+    it is given (size > 0; a lumped mass), else CSR."""
+    diag = m_diag.size > 0
+    for i in range(lo, hi):
+        acc = f[i]
+        if diag:
+            acc += m_diag[i] * w1[i]
+        else:
+            for p in range(m_ptr[i], m_ptr[i + 1]):
+                acc += m_data[p] * w1[m_ind[p]]
+        for p in range(c_ptr[i], c_ptr[i + 1]):
+            acc += c_data[p] * w2[c_ind[p]]
+        rhs[i] = acc
+
+
 @nb.njit(cache=True)
-def newmark_solve(f, w1, w2, m_data, m_ind, m_ptr, c_data, c_ind, c_ptr, lt_eff, kd_eff, comp_off, rhs):
+def newmark_solve(f, w1, w2, m_diag, m_data, m_ind, m_ptr, c_data, c_ind, c_ptr, lrow, dinv, kd_eff, comp_off, rhs):
     """rhs = K_eff^-1 (f + M w1 + C w2)."""
-    for i in range(f.size):
-        rhs[i] = f[i]
-    csr_matvec(m_data, m_ind, m_ptr, w1, rhs, 1.0)
-    csr_matvec(c_data, c_ind, c_ptr, w2, rhs, 1.0)
-    for c in range(kd_eff.size):
-        band_solve(lt_eff, comp_off[c], comp_off[c + 1] - comp_off[c], kd_eff[c], rhs)
+    newmark_rhs(f, w1, w2, m_diag, m_data, m_ind, m_ptr, c_data, c_ind, c_ptr, rhs, 0, f.size)
+    ldl_solve_all(lrow, dinv, comp_off, kd_eff, rhs)
 
 
 @nb.njit(cache=True)
@@ -470,32 +641,219 @@ def newmark_finish(u, v, a, u_new, a0, a2, a3, h):
         u[i] = u_new[i]
 
 
+# ------------------------------------------------------------------------------- track-bridge mass coupling
+# Operators of the cells on the bridge (k of them, 3 k components z, twist, y; per window position):
+#   R = A_on^T M (CSR, 3 k x n): the rigid-following resultants of a track inertia M a,
+#   P = G_on (dense, 3 k x m): the deck rows of those cells,
+#   Z_on = K_eff^-1 M A_on (n x 3 k; each column one dense run of rows, ``column_runs_axpy``),
+# and either the Cholesky factor of S = D_b - a0^2 P^T H_on P (m x m) or, when 3 k is small against m, its
+# Woodbury form S^-1 = D_b^-1 + D_b^-1 P^T E P D_b^-1 with W = P D_b^-1 P^T, E = C (I - W C)^-1, C = a0^2 H_on.
+@nb.njit(cache=True, fastmath=True)
+def csr_mv(data, ind, ptr, x, out):
+    """out = A x for A in CSR form (unsigned indices)."""
+    for i in range(ptr.size - 1):
+        acc = 0.0
+        for p in range(ptr[i], ptr[i + 1]):
+            acc += data[p] * x[ind[p]]
+        out[i] = acc
+
+
 @nb.njit(cache=True)
-def csc_cols_axpy(data, ind, ptr, cols, coef, y, alpha):
-    """y += alpha sum_k Z[:, cols[k]] coef[k] for Z in CSC form."""
-    for k in range(cols.size):
-        j = cols[k]
-        ck = alpha * coef[k]
-        if ck == 0.0:
+def csr_tmv(data, ind, ptr, x, y, alpha):
+    """y += alpha A^T x for A in CSR form (or y += alpha A x for A in CSC form)."""
+    for i in range(ptr.size - 1):
+        c = alpha * x[i]
+        if c == 0.0:
             continue
-        for p in range(ptr[j], ptr[j + 1]):
-            y[ind[p]] += data[p] * ck
+        for p in range(ptr[i], ptr[i + 1]):
+            y[ind[p]] += data[p] * c
+
+
+@nb.njit(cache=True, fastmath=True)
+def dense_mv(a, x, out):
+    """out = A x (dense, by rows)."""
+    for i in range(a.shape[0]):
+        out[i] = _row_dot(a[i], x)
+
+
+@nb.njit(cache=True, fastmath=True)
+def dense_tmv(a, x, y, alpha):
+    """y += alpha A^T x (dense, by rows)."""
+    for i in range(a.shape[0]):
+        _axpy(alpha * x[i], a[i], y)
+
+
+@nb.njit(cache=True)
+def column_runs_axpy(start, length, off, vals, coef, y, alpha):
+    """y += alpha sum_j Z[:, j] coef[j] for Z stored as one dense run per column: rows start[j] .. start[j] +
+    length[j] - 1 hold vals[off[j]:off[j] + length[j]] (Z = K_eff^-1 M A is local: a few metres per column)."""
+    for j in range(start.size):
+        c = alpha * coef[j]
+        if c != 0.0:
+            o, s0, n = off[j], start[j], length[j]
+            _axpy(c, vals[o:o + n], y[s0:s0 + n])
+
+
+@nb.njit(cache=True)
+def relative_inertia(r_data, r_ind, r_ptr, p_mat, vec, res, out, alpha):
+    """out += alpha G^T A^T M vec = alpha P^T (R vec): the generalised bridge force of the track inertia M vec through
+    the rigid following of the cells on the bridge (res: the resultants R vec, 3 k)."""
+    csr_mv(r_data, r_ind, r_ptr, vec, res)
+    dense_tmv(p_mat, res, out, alpha)
+
+
+@nb.njit(cache=True)
+def predictor_coupling(r_data, r_ind, r_ptr, p_mat, w1q, w1, f, rq, acc, res):
+    """The mass-coupling terms of the Newmark predictor: f += M A G w1q = R^T (P w1q) on the track, and
+    rq += G^T A^T M w1 = P^T (R w1) on the bridge (w1q, w1: the inertia terms of bridge and track)."""
+    dense_mv(p_mat, w1q, acc)
+    csr_tmv(r_data, r_ind, r_ptr, acc, f, 1.0)
+    relative_inertia(r_data, r_ind, r_ptr, p_mat, w1, res, rq, 1.0)
+
+
+@nb.njit(cache=True)
+def schur_solve(y, r_q, a0, r_data, r_ind, r_ptr, p_mat, z_start, z_len, z_off, z_vals, s_chol, res, acc, r_tmp,
+                q_new):
+    """Modal part of the coupled effective system [[K_eff, a0 M A G], [a0 G^T A^T M, D_b]] [u'; q'] = [r_u; r_q]
+    given y = K_eff^-1 r_u:  S q' = r_q - a0 P^T R y (S = L L^T),  u' = y - a0 Z_on P q'.
+    y becomes u' in place, q' is written to q_new; res, acc (3 k) and r_tmp (m) are work arrays."""
+    r_tmp[:] = r_q
+    relative_inertia(r_data, r_ind, r_ptr, p_mat, y, res, r_tmp, -a0)
+    chol_solve(s_chol, r_tmp, q_new)
+    dense_mv(p_mat, q_new, acc)
+    column_runs_axpy(z_start, z_len, z_off, z_vals, acc, y, -a0)
+
+
+@nb.njit(cache=True)
+def schur_solve_lowrank(y, r_q, a0, r_data, r_ind, r_ptr, p_mat, z_start, z_len, z_off, z_vals, dinv_b, w_mat, e_mat,
+                        res, acc, g, eg, r_tmp, q_new):
+    """As ``schur_solve`` with S^-1 in Woodbury form (W, E: 3 k x 3 k): with res = R y and r' = r_q - a0 P^T res,
+        g = P D^-1 r' = P D^-1 r_q - a0 W res,   q' = D^-1 (r_q + P^T (E g - a0 res)),   P q' = g + W E g."""
+    csr_mv(r_data, r_ind, r_ptr, y, res)
+    for c in range(r_q.size):
+        r_tmp[c] = dinv_b[c] * r_q[c]
+    dense_mv(p_mat, r_tmp, g)
+    dense_tmv(w_mat, res, g, -a0)                         # W symmetric: W^T res = W res
+    dense_mv(e_mat, g, eg)
+    acc[:] = g
+    dense_tmv(w_mat, eg, acc, 1.0)
+    for i in range(res.size):
+        eg[i] -= a0 * res[i]
+    r_tmp[:] = r_q
+    dense_tmv(p_mat, eg, r_tmp, 1.0)
+    for c in range(r_q.size):
+        q_new[c] = dinv_b[c] * r_tmp[c]
+    column_runs_axpy(z_start, z_len, z_off, z_vals, acc, y, -a0)
+
+
+@nb.njit(cache=True, fastmath=True)
+def schur_matrix(db, g_on, h_on, a0sq, s):
+    """S = diag(db) - a0^2 G^T H G: the modal Schur complement of the coupled effective system (G: the deck rows
+    of the cells on the bridge, 3 per cell; H: their block of A^T M Z). Single-threaded (no BLAS threads: the
+    subsystem runs beside others), once per window shift."""
+    k, m = g_on.shape
+    hg = np.zeros((k, m))
+    for i in range(k):
+        for l in range(k):
+            _axpy(h_on[i, l], g_on[l], hg[i])
+    for a in range(m):
+        for b in range(m):
+            s[a, b] = 0.0
+        s[a, a] = db[a]
+    for l in range(k):
+        for a in range(m):
+            _axpy(-a0sq * g_on[l, a], hg[l], s[a])
+
+
+@nb.njit(cache=True, fastmath=True)
+def lowrank_schur(dinv_b, g_on, h_on, a0sq, w_mat, e_mat):
+    """The Woodbury form of S^-1 (``schur_solve_lowrank``): W = G D^-1 G^T, E = (I - C W)^-1 C with C = a0^2 H
+    (= C (I - W C)^-1, symmetric), by Gauss elimination with partial pivoting; once per window shift."""
+    k, m = g_on.shape
+    tmp = np.empty(m)
+    for i in range(k):
+        for c in range(m):
+            tmp[c] = dinv_b[c] * g_on[i, c]
+        for j in range(k):
+            w_mat[i, j] = _row_dot(g_on[j], tmp)
+    a = np.empty((k, k))
+    for i in range(k):
+        for j in range(k):
+            s = 0.0
+            for l in range(k):
+                s += h_on[i, l] * w_mat[l, j]
+            a[i, j] = (1.0 if i == j else 0.0) - a0sq * s
+            e_mat[i, j] = a0sq * h_on[i, j]
+    for col in range(k):                                  # forward elimination, rows swapped in a and e
+        piv = col
+        for r in range(col + 1, k):
+            if abs(a[r, col]) > abs(a[piv, col]):
+                piv = r
+        if a[piv, col] == 0.0:
+            raise ValueError("lowrank_schur: singular capacitance matrix")
+        if piv != col:
+            for j in range(k):
+                a[col, j], a[piv, j] = a[piv, j], a[col, j]
+                e_mat[col, j], e_mat[piv, j] = e_mat[piv, j], e_mat[col, j]
+        for r in range(col + 1, k):
+            f = a[r, col] / a[col, col]
+            if f != 0.0:
+                _axpy(-f, a[col, col:], a[r, col:])
+                _axpy(-f, e_mat[col], e_mat[r])
+    for col in range(k - 1, -1, -1):                      # back substitution
+        for r in range(col + 1, k):
+            _axpy(-a[col, r], e_mat[r], e_mat[col])
+        inv = 1.0 / a[col, col]
+        for j in range(k):
+            e_mat[col, j] *= inv
+
+
+@nb.njit(cache=True, fastmath=True)
+def cholesky_lower(a, l):
+    """L L^T = A for a dense symmetric positive definite A (its two triangles averaged), L lower triangular
+    (Cholesky-Banachiewicz, by rows; single-threaded)."""
+    n = a.shape[0]
+    for i in range(n):
+        li = l[i]
+        for j in range(i + 1):
+            lj = l[j]
+            s = 0.5 * (a[i, j] + a[j, i])
+            for k in range(j):
+                s -= li[k] * lj[k]
+            if i == j:
+                if not s > 0.0:
+                    raise ValueError("cholesky_lower: matrix not positive definite")
+                li[j] = math.sqrt(s)
+            else:
+                li[j] = s / lj[j]
+        for j in range(i + 1, n):
+            li[j] = 0.0
 
 
 @nb.njit(cache=True, fastmath=True)
 def chol_solve(l, b, x):
-    """x = (L L^T)^-1 b for a dense lower-triangular Cholesky factor L (single thread, no BLAS)."""
+    """x = (L L^T)^-1 b for a dense lower-triangular Cholesky factor L (single thread, no BLAS): L y = b by rows,
+    L^T x = y by columns of L^T (= rows of L), so both sweeps read L row by row (contiguous, vectorised)."""
     n = b.size
     for i in range(n):
+        li = l[i]
         s = b[i]
         for j in range(i):
-            s -= l[i, j] * x[j]
-        x[i] = s / l[i, i]
+            s -= li[j] * x[j]
+        x[i] = s / li[i]
     for i in range(n - 1, -1, -1):
-        s = x[i]
-        for j in range(i + 1, n):
-            s -= l[j, i] * x[j]
-        x[i] = s / l[i, i]
+        li = l[i]
+        xi = x[i] / li[i]
+        x[i] = xi
+        for j in range(i):
+            x[j] -= li[j] * xi
+
+
+@nb.njit(cache=True, fastmath=True)
+def _axpy(alpha, x, y):
+    """y += alpha x (views: no index arithmetic, vectorised)."""
+    for i in range(x.size):
+        y[i] += alpha * x[i]
 
 
 @nb.njit(cache=True, fastmath=True)
@@ -503,83 +861,65 @@ def apply_vertical_patches(x, side, dp, x0, le, n_el, phi_v, pos_s, pos_a, pstar
                            y):
     """y += K_eff^-1 N dP for vertical rail loads dP at x (rails ``side``), with the precomputed unit responses
     (patches) of a load on a rail node's w / theta in the s and a components: patch i = 0 s-w, 1 s-theta,
-    2 a-w, 3 a-theta, entries pval[i, :plen[i]] at DOF offsets pstart[i] + 0.. from the loaded DOF."""
+    2 a-w, 3 a-theta, entries pval[i, :plen[i]] at DOF offsets pstart[i] + 0.. from the loaded DOF. Loads come in
+    pairs (the two wheels of a wheelset, j = 2 i, 2 i + 1): at the same x they share one pass over the patches."""
     nv = np.empty(4)
-    for j in range(x.size):
+    j = 0
+    while j < x.size:
+        pair = j + 1 < x.size and x[j + 1] == x[j]
         e, xi = element_at(x[j], x0, le, n_el)
         _tim_shapes(xi, le, phi_v, nv)
+        ds = dp[j]                                              # s part: the sum of the loads on both rails,
+        da = dp[j] if side[j] == 0 else -dp[j]                  # a part: left minus right
+        if pair:
+            ds += dp[j + 1]
+            da += dp[j + 1] if side[j + 1] == 0 else -dp[j + 1]
         for node in range(2):
             k = e + node
             for t in range(2):
-                load = nv[2 * node + t] * dp[j] * SQRT_HALF
+                c = nv[2 * node + t] * SQRT_HALF
                 for kind in range(2):
                     p = pos_s[k, t] if kind == 0 else pos_a[k, t]
                     if p < 0:
                         continue
-                    val = load if (kind == 0 or side[j] == 0) else -load
+                    val = c * (ds if kind == 0 else da)
                     i = 2 * kind + t
                     lo = lo_s if kind == 0 else lo_a
                     hi = hi_s if kind == 0 else hi_a
                     q0 = p + pstart[i]
                     m0 = max(0, lo - q0)
                     m1 = min(plen[i], hi - q0)
-                    for m in range(m0, m1):
-                        y[q0 + m] += val * pval[i, m]
-
-
-@nb.njit(cache=True, parallel=True)
-def newmark_solve_parallel(f, w1, w2, m_data, m_ind, m_ptr, c_data, c_ind, c_ptr, lt_eff, kd_eff, comp_off, rhs):
-    """As ``newmark_solve``, the components' right-hand sides and banded solves in parallel threads."""
-    nc = kd_eff.size
-    for c in nb.prange(nc):
-        for i in range(comp_off[c], comp_off[c + 1]):
-            acc = f[i]
-            for p in range(m_ptr[i], m_ptr[i + 1]):
-                acc += m_data[p] * w1[m_ind[p]]
-            for p in range(c_ptr[i], c_ptr[i + 1]):
-                acc += c_data[p] * w2[c_ind[p]]
-            rhs[i] = acc
-        band_solve(lt_eff, comp_off[c], comp_off[c + 1] - comp_off[c], kd_eff[c], rhs)
-
-
-@nb.njit(cache=True, parallel=True)
-def newmark_solve_parallel(f, w1, w2, m_data, m_ind, m_ptr, c_data, c_ind, c_ptr, lt_eff, kd_eff, comp_off, rhs):
-    """As ``newmark_solve``, the components' right-hand sides and banded solves in parallel threads."""
-    nc = kd_eff.size
-    for c in nb.prange(nc):
-        for i in range(comp_off[c], comp_off[c + 1]):
-            acc = f[i]
-            for p in range(m_ptr[i], m_ptr[i + 1]):
-                acc += m_data[p] * w1[m_ind[p]]
-            for p in range(c_ptr[i], c_ptr[i + 1]):
-                acc += c_data[p] * w2[c_ind[p]]
-            rhs[i] = acc
-        band_solve(lt_eff, comp_off[c], comp_off[c + 1] - comp_off[c], kd_eff[c], rhs)
+                    _axpy(val, pval[i, m0:m1], y[q0 + m0:q0 + m1])
+        j += 2 if pair else 1
 
 
 @nb.njit(cache=True)
-def contact_jacobian(y, x_w, side, x0, le, n_el, phi_v, phi_l, e_head, sigma, pos_s, pos_a, deck_z, g_xi, g_same,
-                     g_other, kappa, pitch, pstart, plen, pval, lo_s, hi_s, lo_a, hi_a, target, dp):
-    """Interface-Jacobian correction for every wheelset: s0 = rail heights at the wheels (track state y + deck_z),
-    (I + kappa G) s = s0 with G = [[g_same, g_other], [g_other, g_same]](xi) (table), dP = -kappa s;
-    target += K_eff^-1 N dP (patches). x_w, side, deck_z, kappa, dp per wheel (w = 2 i + s)."""
-    out = np.empty((x_w.size, 3))
-    rail_values(x_w, side, x0, le, n_el, phi_v, phi_l, e_head, sigma, pos_s, pos_a, y, out)
-    n_ws = x_w.size // 2
-    for i in range(n_ws):
-        r = (x_w[2 * i] - x0) / pitch
-        xi = r - math.floor(r)
-        gs = np.interp(xi, g_xi, g_same)
-        go = np.interp(xi, g_xi, g_other)
-        kl, kr = kappa[2 * i], kappa[2 * i + 1]
-        s0l = out[2 * i, 0] + deck_z[2 * i]
-        s0r = out[2 * i + 1, 0] + deck_z[2 * i + 1]
-        a11, a12, a21, a22 = 1.0 + kl * gs, kl * go, kr * go, 1.0 + kr * gs
-        det = a11 * a22 - a12 * a21
-        dp[2 * i] = -kl * (a22 * s0l - a12 * s0r) / det
-        dp[2 * i + 1] = -kr * (a11 * s0r - a21 * s0l) / det
-    apply_vertical_patches(x_w, side, dp, x0, le, n_el, phi_v, pos_s, pos_a, pstart, plen, pval, lo_s, hi_s, lo_a, hi_a,
-                           target)
+def interp_table(x, xp, fp):
+    """np.interp(x, xp, fp) for a sorted table (clamped at its ends), by bisection."""
+    n = xp.size
+    if x <= xp[0]:
+        return fp[0]
+    if x >= xp[n - 1]:
+        return fp[n - 1]
+    a, b = 0, n - 1
+    while b - a > 1:
+        mid = (a + b) // 2
+        if xp[mid] <= x:
+            a = mid
+        else:
+            b = mid
+    return fp[a] + (fp[b] - fp[a]) / (xp[b] - xp[a]) * (x - xp[a])
+
+
+@nb.njit(cache=True, parallel=True)
+def newmark_solve_parallel(f, w1, w2, m_diag, m_data, m_ind, m_ptr, c_data, c_ind, c_ptr, lrow, dinv, kd_eff, comp_off,
+                           rhs):
+    """As ``newmark_solve``, the components' right-hand sides and banded solves in parallel threads."""
+    nc = kd_eff.size
+    for c in nb.prange(nc):
+        lo, hi = comp_off[c], comp_off[c + 1]
+        newmark_rhs(f, w1, w2, m_diag, m_data, m_ind, m_ptr, c_data, c_ind, c_ptr, rhs, lo, hi)
+        ldl_solve(lrow, dinv, lo, hi - lo, kd_eff[c], rhs)
 
 
 @nb.njit(cache=True)
@@ -595,8 +935,8 @@ def contact_jacobian(y, x_w, side, x0, le, n_el, phi_v, phi_l, e_head, sigma, po
     for i in range(x_w.size // 2):
         r = (x_w[2 * i] - x0) / pitch
         xi = r - math.floor(r)
-        gs = np.interp(xi, g_xi, g_same)
-        go = np.interp(xi, g_xi, g_other)
+        gs = interp_table(xi, g_xi, g_same)
+        go = interp_table(xi, g_xi, g_other)
         wl, wr = 2 * i, 2 * i + 1
         dl = out[wl, 0] + deck_z[wl] + g_b[wl] * p_pred[wl] - z_pred[wl]
         dr = out[wr, 0] + deck_z[wr] + g_b[wr] * p_pred[wr] - z_pred[wr]
@@ -609,3 +949,64 @@ def contact_jacobian(y, x_w, side, x0, le, n_el, phi_v, phi_l, e_head, sigma, po
         dp[wr] = (a11 * br - a21 * bl) / det
     apply_vertical_patches(x_w, side, dp, x0, le, n_el, phi_v, pos_s, pos_a, pstart, plen, pval, lo_s, hi_s, lo_a, hi_a,
                            target)
+
+
+# ---------------------------------------------------------------------------- the coupled step (two calls)
+@nb.njit(cache=True)
+def modal_solve(y, r_q, q_out, a0, lowrank, r_data, r_ind, r_ptr, p_mat, z_start, z_len, z_off, z_vals, s_chol, db,
+                dinv_b, w_mat, e_mat, res, acc, g, eg, r_tmp):
+    """The modal part of the coupled effective system given y = K_eff^-1 r_u (``schur_solve`` or, ``lowrank``,
+    ``schur_solve_lowrank``; without cells on the bridge q' = r_q / D_b)."""
+    if p_mat.shape[0] == 0:
+        for c in range(r_q.size):
+            q_out[c] = r_q[c] / db[c]
+    elif lowrank:
+        schur_solve_lowrank(y, r_q, a0, r_data, r_ind, r_ptr, p_mat, z_start, z_len, z_off, z_vals, dinv_b, w_mat,
+                            e_mat, res, acc, g, eg, r_tmp, q_out)
+    else:
+        schur_solve(y, r_q, a0, r_data, r_ind, r_ptr, p_mat, z_start, z_len, z_off, z_vals, s_chol, res, acc, r_tmp,
+                    q_out)
+
+
+@nb.njit(cache=True)
+def coupled_predict(x_next, node_x, seg_lo, seg_hi, lw, lsw, lv, lsv, ltw, arm_y, arm_z, hermite_z, hermite_y, rz, rt,
+                    ry, row_on, pe, y_side, h_head, f_next, u, v, a, a0, a1, a2, a3, w1, w2, q, qd, qdd, omega, zeta,
+                    w1q, rq, r_data, r_ind, r_ptr, p_mat, f, acc, res):
+    """First part of the coupled trapezoidal step (``SlabTrackBridge._coupled_step``): the deck rows at t_{k+1}
+    (``line_rows``), the modal force of the extrapolated loads pe there, the track and bridge predictors
+    (``newmark_predict``, ``bridge_predict``) and their mass coupling (``predictor_coupling``: f and rq)."""
+    line_rows(x_next, node_x, seg_lo, seg_hi, lw, lsw, lv, lsv, ltw, arm_y, arm_z, hermite_z, hermite_y, rz, rt, ry,
+              row_on)
+    modal_wheel_force(rz, rt, ry, row_on, pe[0], pe[1], pe[2], y_side, h_head, f_next)
+    newmark_predict(u, v, a, a0, a1, a2, a3, w1, w2)
+    bridge_predict(q, qd, qdd, f_next, omega, zeta, a0, a1, a2, a3, w1q, rq)
+    if p_mat.shape[0] > 0:
+        predictor_coupling(r_data, r_ind, r_ptr, p_mat, w1q, w1, f, rq, acc, res)
+
+
+@nb.njit(cache=True)
+def coupled_correct(y, rq, q_new, a0, lowrank, r_data, r_ind, r_ptr, p_mat, z_start, z_len, z_off, z_vals, s_chol, db,
+                    dinv_b, w_mat, e_mat, res, acc, g, eg, r_tmp,
+                    jacobian, x_w, side, x0, le, n_el, phi_v, phi_l, e_head, sigma, pos_s, pos_a, deck_z, p_pred, g_b,
+                    z_pred, g_xi, g_same, g_other, kc, pitch, pstart, plen, pval, lo_s, hi_s, lo_a, hi_a, corr, dp,
+                    rz, rt, ry, row_on, y_side, h_head, zeros_w, fq, q_corr, pt,
+                    u, v, a, a2, a3, h, q, qd, qdd):
+    """Second part of the coupled step, after the track solve y = K_eff^-1 r_u: the modal Schur solve
+    (``modal_solve``: q' and u' in y), then with the interface Jacobian the increment dP on the total rail heights
+    (``deck_heights``, ``contact_jacobian``) applied to the rails (patches, in corr) and to the bridge (its modal
+    force, a second ``modal_solve``; ``apply_correction``), else pt = P~; finally the Newmark updates of track
+    (``newmark_finish``) and bridge (``bridge_finish``)."""
+    modal_solve(y, rq, q_new, a0, lowrank, r_data, r_ind, r_ptr, p_mat, z_start, z_len, z_off, z_vals, s_chol, db,
+                dinv_b, w_mat, e_mat, res, acc, g, eg, r_tmp)
+    if jacobian:
+        deck_heights(rz, rt, row_on, q_new, y_side, deck_z)
+        contact_jacobian(y, x_w, side, x0, le, n_el, phi_v, phi_l, e_head, sigma, pos_s, pos_a, deck_z, p_pred, g_b,
+                         z_pred, g_xi, g_same, g_other, kc, pitch, pstart, plen, pval, lo_s, hi_s, lo_a, hi_a, corr, dp)
+        modal_wheel_force(rz, rt, ry, row_on, dp, zeros_w, zeros_w, y_side, h_head, fq)
+        modal_solve(corr, fq, q_corr, a0, lowrank, r_data, r_ind, r_ptr, p_mat, z_start, z_len, z_off, z_vals, s_chol,
+                    db, dinv_b, w_mat, e_mat, res, acc, g, eg, r_tmp)
+        apply_correction(y, corr, q_new, q_corr, pt, p_pred, dp)
+    else:
+        pt[:] = p_pred
+    newmark_finish(u, v, a, y, a0, a2, a3, h)
+    bridge_finish(q, qd, qdd, q_new, a0, a2, a3, h)

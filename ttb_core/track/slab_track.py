@@ -197,6 +197,11 @@ class SlabTrackWindow:
         if self.n_stations % self.cell_stations:
             raise ValueError(f"SlabTrackWindow: n_stations {n_stations} must be a multiple of cell_stations {cell_stations}")
         self._cells()
+        r = params.rail
+        t = params.timoshenko
+        self._bubble_args = (r.ei_vertical, r.kga_vertical if t else 0.0, r.ei_lateral, r.kga_lateral if t else 0.0,
+                             r.gj)
+        self._set_rail_args()
         n = self.n
         self.u, self.v, self.a = np.zeros(n), np.zeros(n), np.zeros(n)
         self._rhs, self._w1, self._w2 = np.zeros(n), np.zeros(n), np.zeros(n)
@@ -208,6 +213,12 @@ class SlabTrackWindow:
     def x_rail0(self) -> float:
         """x of rail node 0 (the clamped station -1)."""
         return self.origin + (self.first_station - 1) * self.pitch
+
+    def _set_rail_args(self) -> None:
+        """The rail geometry arguments of the kernels (x of rail node 0, element length, count, shear parameters,
+        head lever arm, mirror signs, DOF maps) for the current window position (``shift`` renews them)."""
+        self._rail_args = (self.x_rail0, self.le, self.n_rail_el, self.phi_v, self.phi_l, self.e_head, MIRROR,
+                           self.pos_s, self.pos_a)
 
     def station_x(self, i) -> np.ndarray:
         """x of window stations i."""
@@ -453,12 +464,29 @@ class SlabTrackWindow:
         for c, kd in zip(self.components, self.kd_eff):
             c.kd = int(kd)
         self.lt_eff = self._cholesky(self.lb_eff, self.kd_eff)
+        self.ldl_eff, self.dinv_eff, self.kd_ldl = self._ldl_rows(self.lt_eff, self.kd_eff)
         self.lt_k = self._cholesky(self.lb_k, self.kd_k)
         self.lt_m = self._cholesky(self.lb_m, self.kd_m)
         mc, cc = self.m_red.tocsr(), self.c_red.tocsr()
         mc.eliminate_zeros(), cc.eliminate_zeros()
-        self._m_csr = (mc.data.copy(), mc.indices.astype(np.int64), mc.indptr.astype(np.int64))
-        self._c_csr = (cc.data.copy(), cc.indices.astype(np.int64), cc.indptr.astype(np.int64))
+        csr = lambda a: (a.data.copy(), a.indices.astype(np.uint64), a.indptr.astype(np.uint64))  # noqa: E731
+        self._m_csr, self._c_csr = csr(mc), csr(cc)
+        diagonal = np.array_equal(mc.indices, np.arange(self.n)) and np.array_equal(mc.indptr, np.arange(self.n + 1))
+        self._m_diag = mc.data.copy() if diagonal else np.zeros(0)         # lumped mass: rhs term without CSR
+        self._rhs_ops = (self._m_diag, *self._m_csr, *self._c_csr)         # M, C for kn.newmark_rhs
+        self._eff_ops = (self.ldl_eff, self.dinv_eff, self.kd_ldl, self.comp_off)
+
+    def _ldl_rows(self, lt, kds):
+        """A band Cholesky factor (``_cholesky``) as L D L^T with unit lower L stored by rows for ``kn.ldl_solve``:
+        lrow[i, d] = L[i, i-d] / L[i-d, i-d], dinv = 1 / L_ii^2; the half-bandwidths are padded (zeros) up to
+        ``kn.LDL_KD`` values, which the solve runs as compile-time constants."""
+        kdp = np.array([kn.ldl_padded_kd(int(kd)) for kd in kds], dtype=np.int64)
+        lrow = np.zeros((self.n, int(kdp.max()) + 1))
+        for c, kd in zip(self.components, kds):
+            o, n = c.offset, c.n
+            for d in range(1, min(int(kd), n - 1) + 1):
+                lrow[o + d:o + n, d] = lt[o:o + n - d, d] * lt[o:o + n - d, 0]
+        return lrow, lt[:, 0] ** 2, kdp
 
     def _cells(self) -> None:
         """Coupling cells (``cell_stations`` stations each) and the rigid-following coefficients of every DOF:
@@ -506,7 +534,7 @@ class SlabTrackWindow:
             lo, hi = ma.indptr[j], ma.indptr[j + 1]
             col[ma.indices[lo:hi]] = ma.data[lo:hi]
             if hi > lo:
-                kn.solve_all(self.lt_eff, self.comp_off, self.kd_eff, col)
+                self.solve_effective(col)
             mx = np.abs(col).max()
             keep = np.nonzero(np.abs(col) > tol * mx)[0] if mx > 0 else np.zeros(0, dtype=np.int64)
             data.append(col[keep].copy()), ind.append(keep.astype(np.int64)), ptr.append(ptr[-1] + keep.size)
@@ -528,8 +556,7 @@ class SlabTrackWindow:
         f = np.zeros(self.n) if out is None else out
         kn.rail_loads(x, np.ascontiguousarray(side, np.int64), np.ascontiguousarray(fz, float),
                       z if fy is None else np.ascontiguousarray(fy, float), z if mx is None else np.ascontiguousarray(mx, float),
-                      self.x_rail0, self.le, self.n_rail_el, self.phi_v, self.phi_l, self.e_head, MIRROR,
-                      self.pos_s, self.pos_a, f)
+                      *self._rail_args, f)
         return f
 
     def rail_at(self, x, side, state="u") -> np.ndarray:
@@ -538,8 +565,7 @@ class SlabTrackWindow:
         x = np.ascontiguousarray(x, float)
         out = np.empty((x.size, 3))
         vec = getattr(self, state) if isinstance(state, str) else state
-        kn.rail_values(x, np.ascontiguousarray(side, np.int64), self.x_rail0, self.le, self.n_rail_el, self.phi_v,
-                       self.phi_l, self.e_head, MIRROR, self.pos_s, self.pos_a, vec, out)
+        kn.rail_values(x, np.ascontiguousarray(side, np.int64), *self._rail_args, vec, out)
         return out
 
     def bubbles(self, x) -> np.ndarray:
@@ -548,12 +574,15 @@ class SlabTrackWindow:
         point load exact (the element between fasteners has no load of its own). Zero if rail_bubble is off."""
         x = np.ascontiguousarray(x, float)
         out = np.zeros((x.size, 3))
-        if self.params.rail_bubble:
-            r = self.params.rail
-            t = self.params.timoshenko
-            kn.bubbles(x, self.x_rail0, self.le, r.ei_vertical, r.kga_vertical if t else 0.0, r.ei_lateral,
-                       r.kga_lateral if t else 0.0, r.gj, out)
+        self.bubbles_into(x, out)
         return out
+
+    def bubbles_into(self, x: np.ndarray, out: np.ndarray) -> None:
+        """As ``bubbles``, written to out (n, 3); x contiguous floats (the per-step path: no allocation)."""
+        if self.params.rail_bubble:
+            kn.bubbles(x, self.x_rail0, self.le, *self._bubble_args, out)
+        else:
+            out[:] = 0.0
 
     def bubble_displacements(self, x, fz, fy=None, mx=None) -> np.ndarray:
         """(n, 3) in-element rail head z, y, roll under rail loads Fz, Fy (head), Mx (about the head point)
@@ -576,14 +605,10 @@ class SlabTrackWindow:
         """Rail head displacement and rate under both wheels of every wheelset (kernel ``rail_head_states``);
         loads (3, n_wheels): the rail fz, fy, mx for the in-element bubble (None: no bubble, no bubble rate);
         bub_prev: the bubble of the previous step (for its rate)."""
-        r, p = self.params.rail, self.params
-        t = p.timoshenko
         has = loads is not None
         lp = loads if has else np.zeros((3, out_d.shape[0]))
-        bubble = (p.rail_bubble if bubble is None else bubble) and has
-        kn.rail_head_states(np.ascontiguousarray(x_ws, float), self.x_rail0, self.le, self.n_rail_el, self.phi_v,
-                            self.phi_l, self.e_head, MIRROR, self.pos_s, self.pos_a, self.u, self.v, r.ei_vertical,
-                            r.kga_vertical if t else 0.0, r.ei_lateral, r.kga_lateral if t else 0.0, r.gj,
+        bubble = (self.params.rail_bubble if bubble is None else bubble) and has
+        kn.rail_head_states(np.ascontiguousarray(x_ws, float), *self._rail_args, self.u, self.v, *self._bubble_args,
                             bubble, lp[0], lp[1], lp[2], bub_prev, self.dt, has, out_d, out_v, bub_now)
 
     # ------------------------------------------------------------------------------------------ dynamics
@@ -592,12 +617,14 @@ class SlabTrackWindow:
         if self.parallel:
             self.step_finish(self.step_rhs(f_next))
             return
-        kn.newmark_step(self.u, self.v, self.a, f_next, self.lt_eff, self.kd_eff, self.comp_off, *self._m_csr,
-                        *self._c_csr, self.a0, self.a1, self.a2, self.a3, self.dt, self._rhs, self._w1, self._w2)
+        lrow, dinv, kd, off = self._eff_ops
+        kn.newmark_step(self.u, self.v, self.a, f_next, lrow, dinv, kd, off, *self._rhs_ops, self.a0, self.a1, self.a2,
+                        self.a3, self.dt, self._rhs, self._w1, self._w2)
 
     def solve_effective(self, b: np.ndarray) -> None:
-        """In place b <- K_eff^-1 b (the Newmark effective matrix)."""
-        kn.solve_all(self.lt_eff, self.comp_off, self.kd_eff, b)
+        """In place b <- K_eff^-1 b (the Newmark effective matrix, L D L^T)."""
+        lrow, dinv, kd, off = self._eff_ops
+        kn.ldl_solve_all(lrow, dinv, off, kd, b)
 
     def step_rhs(self, f_next: np.ndarray) -> np.ndarray:
         """First half of a Newmark step: y = K_eff^-1 (f' + M w1 + C w2) (returned; the state is unchanged)."""
@@ -608,7 +635,8 @@ class SlabTrackWindow:
     def solve_rhs(self, f_next: np.ndarray) -> None:
         """_rhs = K_eff^-1 (f' + M w1 + C w2) with the predictor terms w1, w2 already set."""
         fn = kn.newmark_solve_parallel if self.parallel else kn.newmark_solve
-        fn(f_next, self._w1, self._w2, *self._m_csr, *self._c_csr, self.lt_eff, self.kd_eff, self.comp_off, self._rhs)
+        lrow, dinv, kd, off = self._eff_ops
+        fn(f_next, self._w1, self._w2, *self._rhs_ops, lrow, dinv, kd, off, self._rhs)
 
     def step_finish(self, u_new: np.ndarray) -> None:
         """Second half: a', v' from u' (Newmark relations) and u = u'."""
@@ -713,6 +741,7 @@ class SlabTrackWindow:
                 seg[:n - d] = seg[d:].copy()
                 seg[n - d:] = 0.0
         self.first_station += s
+        self._set_rail_args()
         return dropped
 
     # ------------------------------------------------------------------------------------------ checks

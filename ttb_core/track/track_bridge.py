@@ -23,7 +23,8 @@ Outputs per wheel w = 2 i + s (s = 0 left at +y): rail head z, y, roll and their
 Time integration. With ``inertial_coupling`` (default) track window and bridge take one trapezoidal (Newmark
 gamma = 1/2, beta = 1/4) step together, the mass coupling solved exactly by a Schur complement on the modal
 coordinates (Z = K_eff^-1 M A and H = A^T M Z do not depend on the window position: computed once; S per window
-shift); the undamped coupled energy is conserved. Without it the bridge is stepped exactly per mode with the
+shift, as its Cholesky factor or, when few cells are on the bridge, in Woodbury form on the cells' coordinates);
+the undamped coupled energy is conserved. Without it the bridge is stepped exactly per mode with the
 extrapolated hold (``ttb_core.lti.hold_modal``) and the track alone by Newmark.
 
 Explicit coupling to the contact (docs/architecture.md): the rail loads of t_k enter the step extrapolated,
@@ -45,7 +46,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
+import scipy.sparse as sp
 
 from ..bridge.craig_bampton import ReducedModel
 from ..bridge.fe import LineShapes
@@ -53,7 +54,7 @@ from ..cosim.interface import ContactForces, Monitor, RailStates, WheelsetStates
 from ..lti import hold_modal
 from . import kernels as kn
 from .irregularity import NoIrregularity
-from .slab_track import MIRROR, SlabTrackParameters, SlabTrackWindow
+from .slab_track import SlabTrackParameters, SlabTrackWindow
 
 
 @dataclass(frozen=True)
@@ -96,9 +97,14 @@ class DeckLine:
         """(rz, rt, ry), each (len(x), m)."""
         x = np.ascontiguousarray(np.atleast_1d(x), float)
         rz, rt, ry = (np.empty((x.size, self.m)) for _ in range(3))
-        kn.line_rows(x, self.node_x, self.seg_lo, self.seg_hi, self.w, self.sw, self.v, self.sv, self.tw, self.arm_y,
-                     self.arm_z, self.hz, self.hy, rz, rt, ry)
+        self.rows_into(x, rz, rt, ry, np.ones(x.size, dtype=np.uint8))
         return rz, rt, ry
+
+    def rows_into(self, x, rz, rt, ry, row_on) -> int:
+        """The rows at x (contiguous float array) into rz, rt, ry; row_on (uint8, in / out) flags the rows on the
+        deck (``kn.line_rows``: a row already known to be zero is not cleared again). Returns how many are on."""
+        return kn.line_rows(x, self.node_x, self.seg_lo, self.seg_hi, self.w, self.sw, self.v, self.sv, self.tw,
+                            self.arm_y, self.arm_z, self.hz, self.hy, rz, rt, ry, row_on)
 
 
 class SlabTrackBridge:
@@ -113,8 +119,9 @@ class SlabTrackBridge:
     interface Jacobian that stabilises the explicit coupling of the stiff contact with the light rail (module
     docstring); None: the linearised Hertz stiffness of the static wheel loads (reference contact, R0 = 0.43 m) if
     they are given, else 0 (pure explicit coupling, no in-element bubble: for prescribed-force runs).
-    parallel: solve the track's independent components in numba threads (about 1.5 x faster on 2 cores; leave
-    off when the other subsystems run at the same time on the same cores, e.g. one process per node).
+    parallel: solve the track's independent components in numba threads (the window step about 10 % faster on 2
+    idle cores: the largest component dominates; leave off when the other subsystems run at the same time on the
+    same cores, e.g. one process per node).
     """
 
     name = "track_bridge"
@@ -141,6 +148,7 @@ class SlabTrackBridge:
         first -= first % wp.cell_stations          # coupling cells on a global grid (the same for any window)
         self.win = SlabTrackWindow(tp, n_st, self.dt, first, station_origin_m, wp.cell_stations, parallel)
         self.h_head = tp.rail_head_height_m
+        self._h_slab = tp.slab_centroid_height_m
         self.y_side = np.where(self.side == 0, tp.rail_half_spacing_m, -tp.rail_half_spacing_m).astype(float)
         # bridge
         self.bridge = bridge
@@ -165,18 +173,18 @@ class SlabTrackBridge:
         self.q, self.qd = np.zeros(m), np.zeros(m)
         self._f, self._F_prev, self._qdd_next = np.zeros(m), np.zeros(m), np.zeros(m)
         self._first = True
-        self._rz, self._rt, self._ry = (np.zeros((nws, m)) for _ in range(3))
+        self._rz, self._rt, self._ry = (np.zeros((nws, m)) for _ in range(3))          # deck rows at x_k
+        self._rz_n, self._rt_n, self._ry_n = (np.zeros((nws, m)) for _ in range(3))    # ... at x_k + vx_k h
+        self._row_on, self._row_on_n = np.zeros(nws, dtype=np.uint8), np.zeros(nws, dtype=np.uint8)
         self._P = np.zeros((3, nw))              # rail fz, fy, mx of step k
         self._P_prev = None                      # ... of step k - 1 (None: no history yet)
-        self._res = np.zeros((self.win.n_cells, 3))
-        self._acc_cells = np.zeros((self.win.n_cells, 3))
         self._qdd_state = np.zeros(m)           # bridge acceleration of the coupled Newmark state
         self._static_started = False
         if self.inertial_coupling:
-            _, z, self._H = self.win.coupling_operators()
-            self._z = (z.data.copy(), z.indices.astype(np.int64), z.indptr.astype(np.int64))
+            _, self._z_csc, self._H = self.win.coupling_operators()
             h = self.dt
             self._db = 4.0 / h ** 2 + self.omega ** 2 + (2.0 / h) * 2.0 * self.zeta * self.omega
+            self._db_inv = 1.0 / self._db
         self._update_cells()
         self.step = 0
         self._x = np.zeros(nws)
@@ -204,9 +212,21 @@ class SlabTrackBridge:
         if self._jacobian:
             self._g_xi, self._g_same, self._g_other = self.win.compliance_table()
             self.win.vertical_patches()
+            w = self.win
+            self._patches = (w._pstart, w._plen, w._pval, *w._pbounds)
+        else:                                     # unused (no Jacobian), typed for the kernels
+            self._g_xi = self._g_same = self._g_other = np.zeros(2)
+            self._patches = (np.zeros(4, dtype=np.int64), np.zeros(4, dtype=np.int64), np.zeros((4, 1)), 0, 0, 0, 0)
+        self._jac_tables = (self._g_xi, self._g_same, self._g_other, self.kc)
         self._pt = np.zeros(nw)                  # the track's own estimate of the vertical rail loads at t_k
         self._zeros_w = np.zeros(nw)
         self._corr = np.zeros(self.win.n)
+        # per-step work arrays (the hot path allocates nothing but the output messages)
+        self._x_next, self._xw, self._pe = np.zeros(nws), np.zeros(nw), np.zeros((3, nw))
+        self._z_pred, self._g_b, self._dp, self._deck_zw = np.zeros(nw), np.zeros(nw), np.zeros(nw), np.zeros(nw)
+        self._bub_loads, self._bub_tmp, self._mon_track = np.zeros((3, nw)), np.zeros((nw, 3)), np.zeros(3)
+        self._f_next, self._w1q, self._rq, self._r_tmp = np.zeros(m), np.zeros(m), np.zeros(m), np.zeros(m)
+        self._q_new, self._q_corr, self._fq, self._qdd_mon = np.zeros(m), np.zeros(m), np.zeros(m), np.zeros(m)
         self._z_tr, self._z_tr_prev = np.zeros(nw), np.zeros(nw)
         self._has_z_prev = False
         names = [f"bridge_{nm}_m" for nm in self.bridge_monitor_names]
@@ -219,7 +239,8 @@ class SlabTrackBridge:
 
     # ------------------------------------------------------------------------------------------ helpers
     def _update_cells(self) -> None:
-        """Deck rows at the coupling cells of the current window position; the DOFs of cells on the bridge."""
+        """Deck rows at the coupling cells of the current window position; the DOFs of cells on the bridge; the
+        operators of those cells and the solver of the modal Schur complement (``_cell_operators``)."""
         if not self.inertial_coupling:
             self._cell_on = np.zeros(0, dtype=np.int64)
             return
@@ -232,33 +253,96 @@ class SlabTrackBridge:
         self._sel = np.nonzero(on[w.dof_cell] & rigid)[0].astype(np.int64)
         c = self._cell_on
         self._on_cols = np.ravel(np.column_stack((3 * c, 3 * c + 1, 3 * c + 2))).astype(np.int64)
-        g_on = np.empty((3 * c.size, self.m))
-        g_on[0::3], g_on[1::3], g_on[2::3] = gz[c], gt[c], gy[c]
-        a0 = 4.0 / self.dt ** 2
-        s_mat = np.diag(self._db) - a0 * a0 * (g_on.T @ (self._H[np.ix_(self._on_cols, self._on_cols)] @ g_on))
-        self._s_chol = np.ascontiguousarray(sla.cholesky(0.5 * (s_mat + s_mat.T), lower=True))
+        if c.size:
+            self._cell_operators()
+        else:
+            self._no_cell_operators()
 
-    def _deck_rows(self, x_ws) -> None:
-        kn.line_rows(x_ws, self.deck.node_x, self.deck.seg_lo, self.deck.seg_hi, self.deck.w, self.deck.sw,
-                     self.deck.v, self.deck.sv, self.deck.tw, self.deck.arm_y, self.deck.arm_z, self.deck.hz,
-                     self.deck.hy, self._rz, self._rt, self._ry)
+    def _no_cell_operators(self) -> None:
+        """The operators of ``_cell_operators`` for no cell on the bridge (empty; q' = r_q / D_b)."""
+        m, e1, e2 = self.m, np.zeros(0), np.zeros((0, 0))
+        i0 = np.zeros(0, dtype=np.int64)
+        self._r_on = (e1, np.zeros(0, dtype=np.uint64), np.zeros(1, dtype=np.uint64))
+        self._p_on, self._z_on, self._lowrank = np.zeros((0, m)), (i0, i0, i0, e1), False
+        self._res = self._acc_on = e1
+        self._modal_ops = (False, *self._r_on, self._p_on, *self._z_on, e2, self._db, self._db_inv, e2, e2, e1, e1, e1,
+                           e1)
+
+    def _cell_operators(self) -> None:
+        """For the k cells on the bridge (3 k components z, twist, y): R = A_on^T M (CSR, the resultants of a track
+        inertia), P = G_on (their deck rows), Z_on = K_eff^-1 M A_on (CSC), and the solver of
+        S = D_b - a0^2 P^T H_on P: its Cholesky factor (m x m), or, if cheaper (3 (3 k)^2 < m^2), its Woodbury form
+        (W, E: 3 k x 3 k; kernels ``schur_solve`` / ``schur_solve_lowrank``). All single-threaded (no BLAS)."""
+        w, c, m = self.win, self._cell_on, self.m
+        k3 = 3 * c.size
+        p_mat = np.empty((k3, m))
+        p_mat[0::3], p_mat[1::3], p_mat[2::3] = self._gz[c], self._gt[c], self._gy[c]
+        slot = np.full(w.n_cells, -1, dtype=np.int64)
+        slot[c] = np.arange(c.size)
+        sel = self._sel
+        a_on_t = sp.csr_matrix((np.concatenate((w.cz[sel], w.ct[sel], w.cy[sel])),
+                                (np.concatenate([3 * slot[w.dof_cell[sel]] + j for j in range(3)]), np.tile(sel, 3))),
+                               shape=(k3, w.n))
+        r_on = (a_on_t @ w.m_red).tocsr()
+        r_on.eliminate_zeros()
+        r_on.sort_indices()
+        self._r_on = (r_on.data.copy(), r_on.indices.astype(np.uint64), r_on.indptr.astype(np.uint64))
+        self._z_on, self._p_on = self._column_runs(self._z_csc[:, self._on_cols].tocsc()), p_mat
+        self._res, self._acc_on, self._g_on, self._eg_on = (np.zeros(k3) for _ in range(4))
+        h_on = np.ascontiguousarray(self._H[np.ix_(self._on_cols, self._on_cols)])
+        a0sq = (4.0 / self.dt ** 2) ** 2
+        self._lowrank = 3 * k3 * k3 < m * m
+        s_chol, w_mat, e_mat = np.zeros((0, 0)), np.zeros((0, 0)), np.zeros((0, 0))
+        if self._lowrank:
+            w_mat, e_mat = np.empty((k3, k3)), np.empty((k3, k3))
+            kn.lowrank_schur(self._db_inv, p_mat, h_on, a0sq, w_mat, e_mat)
+        else:
+            s_mat, s_chol = np.empty((m, m)), np.empty((m, m))
+            kn.schur_matrix(self._db, p_mat, h_on, a0sq, s_mat)
+            kn.cholesky_lower(s_mat, s_chol)
+        self._modal_ops = (self._lowrank, *self._r_on, p_mat, *self._z_on, s_chol, self._db, self._db_inv, w_mat, e_mat,
+                           self._res, self._acc_on, self._g_on, self._eg_on)     # for kn.modal_solve
+
+    @staticmethod
+    def _column_runs(z) -> tuple:
+        """A CSC matrix as one dense run of rows per column (start, length, offset, values) for
+        ``kn.column_runs_axpy``: its first to its last stored row, zeros in between."""
+        n_col = z.shape[1]
+        start, length = np.zeros(n_col, dtype=np.int64), np.zeros(n_col, dtype=np.int64)
+        for j in range(n_col):
+            rows = z.indices[z.indptr[j]:z.indptr[j + 1]]
+            if rows.size:
+                start[j], length[j] = rows.min(), rows.max() - rows.min() + 1
+        off = np.concatenate(([0], np.cumsum(length)[:-1])).astype(np.int64)
+        vals = np.zeros(int(length.sum()))
+        for j in range(n_col):
+            lo, hi = z.indptr[j], z.indptr[j + 1]
+            vals[off[j] + z.indices[lo:hi] - start[j]] = z.data[lo:hi]
+        return start, length, off, vals
+
+    def _deck_rows(self, x_ws, ahead: bool = False) -> None:
+        """Deck rows of the wheelsets at x_ws (contiguous floats): those of t_k (rails, monitor) or, ``ahead``,
+        those of the extrapolated positions at t_{k+1} (the step); both sets are kept."""
+        if ahead:
+            self.deck.rows_into(x_ws, self._rz_n, self._rt_n, self._ry_n, self._row_on_n)
+        else:
+            self.deck.rows_into(x_ws, self._rz, self._rt, self._ry, self._row_on)
 
     def _deck_z(self) -> np.ndarray:
-        """Deck part of the rail heights at the wheels (rows of the current positions)."""
-        return np.repeat(self._rz @ self.q, 2) + self.y_side * np.repeat(self._rt @ self.q, 2)
+        """Deck part of the rail heights at the wheels (rows of the current positions; a work array)."""
+        kn.deck_heights(self._rz, self._rt, self._row_on, self.q, self.y_side, self._deck_zw)
+        return self._deck_zw
 
     def _bridge_force(self, pk: np.ndarray, out: np.ndarray) -> None:
         """Modal force of the wheel loads at t_k through the deck rows (the inertial coupling is implicit)."""
-        kn.modal_wheel_force(self._rz, self._rt, self._ry, pk[0], pk[1], pk[2], self.y_side, self.h_head, out)
+        kn.modal_wheel_force(self._rz, self._rt, self._ry, self._row_on, pk[0], pk[1], pk[2], self.y_side, self.h_head,
+                             out)
 
-    def _relative_inertia(self, vec: np.ndarray) -> np.ndarray:
-        """G^T M vec: the generalised bridge force of the track inertia M vec (rigid following, cells on the bridge)."""
-        out = np.zeros(self.m)
+    def _relative_inertia(self, vec: np.ndarray, out: np.ndarray, alpha: float) -> None:
+        """out += alpha G^T A^T M vec = alpha P^T R vec: the generalised bridge force of the track inertia M vec
+        (rigid following, cells on the bridge)."""
         if self._cell_on.size:
-            w = self.win
-            kn.coupling_resultants(self._sel, *w._m_csr, vec, w.dof_cell, w.cz, w.ct, w.cy, self._res)
-            kn.cells_transpose(self._gz, self._gt, self._gy, self._cell_on, self._res, out, 1.0)
-        return out
+            kn.relative_inertia(*self._r_on, self._p_on, vec, self._res, out, alpha)
 
     def _rail_total(self, x_ws, loads) -> np.ndarray:
         """(n_wheels, 3) rail head z, y, roll for the current state, the bubble under ``loads`` (3, n_wheels) if
@@ -268,7 +352,8 @@ class SlabTrackBridge:
         self.win.head_states(x_ws, loads if self._bubble else None, tmp, disp, vel, tmp, self._bubble)
         if self.m:
             self._deck_rows(np.ascontiguousarray(x_ws, float))
-            kn.add_deck(disp, vel, self._rz, self._rt, self._ry, self.q, self.qd, self.y_side, self.h_head)
+            kn.add_deck(disp, vel, self._rz, self._rt, self._ry, self._row_on, self.q, self.qd, self.y_side,
+                        self.h_head)
         return disp
 
     def _static_start(self, p0: np.ndarray, x0: np.ndarray) -> None:
@@ -281,7 +366,8 @@ class SlabTrackBridge:
         if self.m:
             self._deck_rows(np.ascontiguousarray(x0, float))
             f = np.zeros(self.m)
-            kn.modal_wheel_force(self._rz, self._rt, self._ry, fz, zero, zero, self.y_side, self.h_head, f)
+            kn.modal_wheel_force(self._rz, self._rt, self._ry, self._row_on, fz, zero, zero, self.y_side, self.h_head,
+                                 f)
             self.q = f / self.omega ** 2
             self._f[:] = f
             self._F_prev[:] = f
@@ -310,32 +396,33 @@ class SlabTrackBridge:
         np.copyto(self._vx, wheelsets.vx)
         x = self._x
         lo, hi = self.win.x_range
-        if x.min() <= lo + self.win.pitch or x.max() >= hi - self.win.pitch:
-            raise ValueError(f"{self.name}: wheelsets at x = {x.min():.2f}..{x.max():.2f} m left the track window "
+        x_lo, x_hi = kn.min_max(x)
+        if x_lo <= lo + self.win.pitch or x_hi >= hi - self.win.pitch:
+            raise ValueError(f"{self.name}: wheelsets at x = {x_lo:.2f}..{x_hi:.2f} m left the track window "
                              f"{lo:.2f}..{hi:.2f} m (the train must run forwards)")
         self._have_x = True
         self._fk = None
         disp, vel = self._disp, self._vel
         if self._bubble and self._P_prev is not None:
-            loads = self._P_prev.copy()
+            loads = self._bub_loads
+            loads[:] = self._P_prev
             loads[0] = self._pt
         else:
             loads = None
         self.win.head_states(x, loads, self._bub_prev, disp, vel, self._bub_now, self._bubble)
         if self.m:
             self._deck_rows(x)
-            kn.add_deck(disp, vel, self._rz, self._rt, self._ry, self.q, self.qd, self.y_side, self.h_head)
+            kn.add_deck(disp, vel, self._rz, self._rt, self._ry, self._row_on, self.q, self.qd, self.y_side,
+                        self.h_head)
         if self.inertial_coupling:
             self._z_tr[:] = disp[:, 0]                           # the Jacobian acts on the total rail height
         else:
             self._z_tr[:] = disp[:, 0] - (0.0 if not self.m else self._deck_z())
-        z_l, z_r, y_l, y_r = self.irregularity.at(x)
-        n = self.n_wheels
-        z_irr, y_irr = np.empty(n), np.empty(n)
-        z_irr[0::2], z_irr[1::2], y_irr[0::2], y_irr[1::2] = z_l, z_r, y_l, y_r
-        return RailStates(step=self.step, t=self.step * self.dt, y=disp[:, 1] + y_irr,
-                          z=disp[:, 0] - self.z_reference_m + z_irr, roll=disp[:, 2].copy(), vy=vel[:, 1].copy(),
-                          vz=vel[:, 0].copy(), roll_rate=vel[:, 2].copy(), y_irregularity=y_irr, z_irregularity=z_irr)
+        out = np.empty((8, self.n_wheels))                       # the message's arrays (rows)
+        out[7, 0::2], out[7, 1::2], out[6, 0::2], out[6, 1::2] = self.irregularity.at(x)   # z_l, z_r, y_l, y_r
+        kn.rail_outputs(disp, vel, self.z_reference_m, out)
+        return RailStates(step=self.step, t=self.step * self.dt, y=out[0], z=out[1], roll=out[2], vy=out[3],
+                          vz=out[4], roll_rate=out[5], y_irregularity=out[6], z_irregularity=out[7])
 
     def _step_loads(self, forces: ContactForces) -> None:
         """Rail loads and the bridge's modal force at t_k (once per step: monitor then advance)."""
@@ -358,24 +445,23 @@ class SlabTrackBridge:
     def monitor(self, forces: ContactForces) -> Monitor:
         """Output port: bridge displacements / accelerations at the monitor points, rail and slab under wheel 0."""
         self._step_loads(forces)
-        x0 = float(self._x[0])
-        acc = float(self.win.rail_at(self._x[:1], self.side[:1], "a")[0, 0])
-        sz, sy, _ = self.win.slab_at(x0)
+        w = self.win
+        tr = self._mon_track                                     # rail z acceleration, slab z, y under wheel 0
+        kn.wheel0_track(self._x, self.side, *w._rail_args, w.pitch, w.n_stations + 1, w.phi_slab_v, w.pos_slab, w.a,
+                        w.u, tr)
+        acc, sz, sy = tr
+        nbm = len(self.bridge_monitor_names)
+        vals = np.empty(len(self.monitor_names))
         if self.m:
-            qdd = self._f - 2.0 * self.zeta * self.omega * self.qd - self.omega ** 2 * self.q
+            qdd = self._qdd_mon
+            kn.bridge_acceleration(self._f, self.q, self.qd, self.omega, self.zeta, qdd)
             if self.inertial_coupling:
-                qdd -= self._relative_inertia(self.win.a)
-            mon_d, mon_a = self._phi_mon @ self.q, self._phi_mon @ qdd
-            rz, rt, ry = self._rz[0], self._rt[0], self._ry[0]
-            acc += float(rz @ qdd) + self.y_side[0] * float(rt @ qdd)
-            tq = float(rt @ self.q)
-            sz += float(rz @ self.q)
-            sy += float(ry @ self.q) - self.track_params.slab_centroid_height_m * tq
-        else:
-            mon_d = mon_a = ()
+                self._relative_inertia(self.win.a, qdd, -1.0)
+            d_acc, d_sz, d_sy = kn.bridge_monitor(self._phi_mon, self.q, qdd, self._rz[0], self._rt[0], self._ry[0],
+                                                  self._row_on[0], self.y_side[0], self._h_slab, vals)
+            acc, sz, sy = acc + d_acc, sz + d_sz, sy + d_sy
         d = self._disp[0]
-        vals = np.concatenate((mon_d, mon_a, (d[0], d[1], d[2], acc, sz, sy, self.win.x_range[0],
-                                              self.window_drop_max_m, float(self._P[0].sum()))))
+        vals[2 * nbm:] = (d[0], d[1], d[2], acc, sz, sy, w.x_rail0, self.window_drop_max_m, float(self._P[0].sum()))
         return Monitor(self.step, self.step * self.dt, self.name, self.monitor_names, vals)
 
     def advance(self, forces: ContactForces) -> None:
@@ -388,19 +474,20 @@ class SlabTrackBridge:
             p_prev = pk
         else:
             p_prev = self._P_prev
-        x_next = self._x + self._vx * self.dt
-        xw = np.repeat(x_next, 2)
-        pe = 2.0 * pk - p_prev
+        # extrapolations: positions x_k + vx_k h, loads P~ = 2 P_k - P_{k-1}, rail heights 2 z_k - z_{k-1}
+        z_prev = self._z_tr_prev if self._has_z_prev else self._z_tr
+        x_next, xw, pe = self._x_next, self._xw, self._pe
+        xm = kn.step_inputs(self._x, self._vx, self.dt, pk, p_prev, self._z_tr, z_prev, x_next, xw, pe, self._z_pred)
         # interface Jacobian: P = P~ + dP, dP from the deviation of the rail heights from their extrapolation
         jac = None
         if self._jacobian:
-            z_prev = self._z_tr_prev if self._has_z_prev else self._z_tr
-            z_pred = 2.0 * self._z_tr - z_prev
-            g_b = self.win.bubbles(xw)[:, 0] if self._bubble else self._zeros_w
-            jac = (z_pred, g_b)
-        fvec = self._fvec
+            if self._bubble:
+                self.win.bubbles_into(xw, self._bub_tmp)
+                np.copyto(self._g_b, self._bub_tmp[:, 0])
+            jac = (self._z_pred, self._g_b if self._bubble else self._zeros_w)
+        fvec = self._fvec                                         # the load vector of P~ at x_k + vx_k h
         fvec[:] = 0.0
-        self.win.load_vector(xw, self.side, pe[0], pe[1], pe[2], out=fvec)
+        kn.rail_loads(xw, self.side, pe[0], pe[1], pe[2], *self.win._rail_args, fvec)
         if self.inertial_coupling:
             self._coupled_step(fvec, xw, jac, pe)
         else:
@@ -409,7 +496,7 @@ class SlabTrackBridge:
                 kn.hold_step(self.q, self.qd, self._f, fp, *self._hold, self.omega, self.zeta, self._qdd_next)
             y = self.win.step_rhs(fvec)
             if jac is not None:
-                self._pt[:] = pe[0] + self._jacobian_kernel(y, xw, self._zeros_w, pe[0], jac, y)
+                np.add(pe[0], self._jacobian_kernel(y, xw, self._zeros_w, pe[0], jac, y), out=self._pt)
             else:
                 self._pt[:] = pe[0]
             self.win.step_finish(y)
@@ -428,7 +515,6 @@ class SlabTrackBridge:
         # move the window
         wp = self.window_params
         front = self.win.origin + (self.win.first_station + self.win.n_stations - 1) * self.win.pitch
-        xm = float(x_next.max())
         if xm + wp.front_margin_m > front:
             n_blocks = int(math.ceil((xm + wp.front_margin_m - front) / (wp.shift_stations * self.win.pitch)))
             dropped = self.win.shift(n_blocks * wp.shift_stations)
@@ -437,76 +523,35 @@ class SlabTrackBridge:
             self._update_cells()
 
     def _jacobian_kernel(self, y, xw, deck_z, p_pred, jac, target) -> np.ndarray:
-        """dP of the interface Jacobian (kernel ``contact_jacobian``); target += K_eff^-1 N dP."""
+        """dP of the interface Jacobian (kernel ``contact_jacobian``; a work array); target += K_eff^-1 N dP."""
         w = self.win
         z_pred, g_b = jac
-        dp = np.empty(self.n_wheels)
-        kn.contact_jacobian(y, xw, self.side, w.x_rail0, w.le, w.n_rail_el, w.phi_v, w.phi_l, w.e_head, MIRROR, w.pos_s,
-                            w.pos_a, deck_z, np.ascontiguousarray(p_pred), g_b, z_pred, self._g_xi, self._g_same,
-                            self._g_other, self.kc, w.pitch, w._pstart, w._plen, w._pval, *w._pbounds, target, dp)
+        dp = self._dp
+        kn.contact_jacobian(y, xw, self.side, *w._rail_args, deck_z, p_pred, g_b, z_pred, *self._jac_tables, w.pitch,
+                            *self._patches, target, dp)
         return dp
-
-    def _coupled_solve(self, f_u: np.ndarray, r_q: np.ndarray, state: bool) -> np.ndarray:
-        """Solve the coupled effective system [[K_eff, a0 M A G], [a0 G^T A^T M, D_b]] [u'; q'] = [r_u; r_q]:
-        y = K_eff^-1 r_u, S q' = r_q - a0 G^T A^T M y, u' = y - a0 Z G q'. With ``state`` the Newmark state terms
-        are part of r_u (f_u is the load at t_{k+1}; the result is in win._rhs), else f_u is y = K_eff^-1 r_u
-        already (a correction, completed in place). Returns q'."""
-        w = self.win
-        a0 = w.a0
-        if state:
-            w.solve_rhs(f_u)
-            y = w._rhs
-        else:
-            y = f_u                               # already K_eff^-1 r_u (local patches)
-        on = self._cell_on
-        if on.size:
-            q_new = np.empty(self.m)
-            kn.chol_solve(self._s_chol, r_q - a0 * self._relative_inertia(y), q_new)
-            kn.cells_apply(self._gz, self._gt, self._gy, on, q_new, self._acc_cells)
-            kn.csc_cols_axpy(*self._z, self._on_cols, self._acc_cells[on].ravel(), y, -a0)
-        else:
-            q_new = r_q / self._db
-        return q_new
 
     def _coupled_step(self, fvec: np.ndarray, xw: np.ndarray, jac, pe: np.ndarray) -> None:
         """One trapezoidal step of track window + bridge, mass-coupled, with the contact Jacobian on the total
         rail height (track + deck): first the solution for the extrapolated loads (on the rails and, through the
-        deck rows at x_{k+1}, on the bridge), then the increment dP (``contact_jacobian``) on both."""
-        w, h = self.win, self.dt
-        a0, a1, a2, a3 = w.a0, w.a1, w.a2, w.a3
-        q, qd, qdd = self.q, self.qd, self._qdd_state
-        self._deck_rows(np.ascontiguousarray(xw[0::2]))      # rows at t_{k+1}
-        f_next = np.zeros(self.m)
-        kn.modal_wheel_force(self._rz, self._rt, self._ry, pe[0], pe[1], pe[2], self.y_side, self.h_head, f_next)
-        kn.newmark_predict(w.u, w.v, w.a, a0, a1, a2, a3, w._w1, w._w2)
-        w1q = a0 * q + a2 * qd + a3 * qdd
-        rq = f_next + w1q + 2.0 * self.zeta * self.omega * (a1 * q + qd)
-        on = self._cell_on
-        if on.size:
-            kn.cells_apply(self._gz, self._gt, self._gy, on, -w1q, self._acc_cells)     # f += M A G w1q
-            kn.base_inertia(self._sel, *w._m_csr, self._acc_cells, w.dof_cell, w.cz, w.ct, w.cy, fvec)
-            rq += self._relative_inertia(w._w1)
-        q_new = self._coupled_solve(fvec, rq, True)
-        y = w._rhs
-        if jac is not None:
-            deck_z = np.repeat(self._rz @ q_new, 2) + self.y_side * np.repeat(self._rt @ q_new, 2)
-            corr = self._corr
-            corr[:] = 0.0
-            dp = self._jacobian_kernel(y, xw, deck_z, pe[0], jac, corr)
-            fq = np.zeros(self.m)
-            kn.modal_wheel_force(self._rz, self._rt, self._ry, dp, self._zeros_w, self._zeros_w, self.y_side,
-                                 self.h_head, fq)
-            q_new = q_new + self._coupled_solve(corr, fq, False)
-            y += corr
-            self._pt[:] = pe[0] + dp
-        else:
-            self._pt[:] = pe[0]
-        w.step_finish(y)
-        qdd_new = a0 * (q_new - q) - a2 * qd - a3 * qdd
-        self.qd = qd + 0.5 * h * (qdd + qdd_new)
-        self.q = q_new
-        self._qdd_state = qdd_new
-        self._deck_rows(np.ascontiguousarray(self._x))        # rows of t_k again (monitor / energy)
+        deck rows at x_{k+1}, on the bridge), then the increment dP (``contact_jacobian``) on both. The coupled
+        effective system [[K_eff, a0 M A G], [a0 G^T A^T M, D_b]] [u'; q'] = [r_u; r_q] is solved as
+        y = K_eff^-1 r_u, S q' = r_q - a0 G^T A^T M y, u' = y - a0 Z G q' (kernels ``coupled_predict``, the track
+        solve, ``coupled_correct``)."""
+        w, d = self.win, self.deck
+        rows = (self._rz_n, self._rt_n, self._ry_n, self._row_on_n)     # deck rows at t_{k+1} (those of t_k kept)
+        bridge = (self.q, self.qd, self._qdd_state)
+        kn.coupled_predict(self._x_next, d.node_x, d.seg_lo, d.seg_hi, d.w, d.sw, d.v, d.sv, d.tw, d.arm_y, d.arm_z,
+                           d.hz, d.hy, *rows, pe, self.y_side, self.h_head, self._f_next, w.u, w.v, w.a, w.a0, w.a1,
+                           w.a2, w.a3, w._w1, w._w2, *bridge, self.omega, self.zeta, self._w1q, self._rq, *self._r_on,
+                           self._p_on, fvec, self._acc_on, self._res)
+        w.solve_rhs(fvec)                                          # y = K_eff^-1 r_u in w._rhs
+        z_pred, g_b = jac if jac is not None else (self._zeros_w, self._zeros_w)
+        kn.coupled_correct(w._rhs, self._rq, self._q_new, w.a0, *self._modal_ops, self._r_tmp, jac is not None, xw,
+                           self.side, *w._rail_args, self._deck_zw, pe[0], g_b, z_pred, *self._jac_tables, w.pitch,
+                           *self._patches, self._corr, self._dp, *rows, self.y_side,
+                           self.h_head, self._zeros_w, self._fq, self._q_corr, self._pt, w.u, w.v, w.a, w.a2, w.a3,
+                           self.dt, *bridge)
 
     def set_accelerations(self, f_track: np.ndarray, f_bridge: np.ndarray | None = None) -> None:
         """Accelerations consistent with the current state and the loads (track load vector, bridge modal force):
@@ -553,7 +598,8 @@ class SlabTrackBridge:
             if self.m:
                 self._deck_rows(np.ascontiguousarray(x_ws, float))
                 f, zero = np.zeros(self.m), np.zeros_like(fz)
-                kn.modal_wheel_force(self._rz, self._rt, self._ry, fz, zero, zero, self.y_side, self.h_head, f)
+                kn.modal_wheel_force(self._rz, self._rt, self._ry, self._row_on, fz, zero, zero, self.y_side,
+                                     self.h_head, f)
                 self.q, self.qd = f / self.omega ** 2, np.zeros(self.m)
             zero = np.zeros_like(fz)
             return self._rail_total(x_ws, np.vstack((fz, zero, zero)))[:, 0]
