@@ -114,7 +114,7 @@ def build_bridge(spec: dict):
                               spec["damping_ratio"], spec["n_spans"])
 
 
-def build_slab_track(tb: dict, vehicle, dt: float):
+def build_slab_track(tb: dict, vehicle, dt: float, contact=None):
     """SlabTrackBridge of a slab-track section, starting in static equilibrium under the vehicle's wheel loads;
     returns it and its default duration (the last wheelset 0.2 s past the bridge end; 1 s without a bridge)."""
     import dataclasses
@@ -123,9 +123,11 @@ def build_slab_track(tb: dict, vehicle, dt: float):
     bridge = build_bridge(tb["bridge"])
     track = dataclasses.replace(SlabTrackParameters(), **tb["track"])
     window = WindowParameters(**{k: (int(v) if k.endswith("stations") else float(v)) for k, v in tb["window"].items()})
+    f22 = getattr(contact, "static_lateral_creep_coefficients", None)      # KP contact: lateral creep Jacobian
     sub = SlabTrackBridge(bridge, build_irregularity(tb["irregularity"]), vehicle.x0, dt, track=track, window=window,
                           static_wheel_loads_n=vehicle.static_wheel_loads(), inertial_coupling=tb["inertial_coupling"],
-                          contact_stiffness_npm=tb["contact_stiffness_npm"], parallel=tb["parallel"])
+                          contact_stiffness_npm=tb["contact_stiffness_npm"], parallel=tb["parallel"],
+                          lateral_creep_coefficient_n=None if f22 is None else f22())
     if bridge is None:
         return sub, RIGID_TRACK_DEFAULT_DURATION_S
     end = float(bridge.track.x.max())
@@ -137,16 +139,16 @@ def build_model(scenario: Scenario, duration_s: float | None = None) -> Model:
     dt = scenario.dt
     tb = scenario.section("track_bridge")
     vehicle = build_vehicle(scenario, dt)
+    contact = build_contact(scenario, vehicle)
     if tb["model"] == "rigid":
         track = RigidTrack(build_irregularity(tb["irregularity"]), vehicle.n_wheelsets, dt)
         default = RIGID_TRACK_DEFAULT_DURATION_S
     elif tb["model"] == "slab-track":
-        track, default = build_slab_track(tb, vehicle, dt)
+        track, default = build_slab_track(tb, vehicle, dt, contact)
     else:
         beam = BeamParameters(tb["span_m"], tb["start_x_m"], tb["youngs_modulus_pa"], tb["second_moment_m4"],
                               tb["mass_per_length_kgm"], tb["n_modes"], tb["damping_ratio"])
         track = ModalBeamTrack(beam, build_irregularity(tb["irregularity"]), vehicle.n_wheelsets, dt)
         default = default_duration_s(vehicle, beam)
-    contact = build_contact(scenario, vehicle)
     duration = duration_s or scenario.data["duration_s"] or default
     return Model(scenario, vehicle, track, contact, dt, max(1, int(math.ceil(duration / dt - 1e-9))))

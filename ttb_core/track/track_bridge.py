@@ -54,6 +54,7 @@ from ..cosim.interface import ContactForces, Monitor, RailStates, WheelsetStates
 from ..lti import hold_modal
 from . import kernels as kn
 from .irregularity import NoIrregularity
+from .lateral_coupling import LateralJacobian
 from .slab_track import SlabTrackParameters, SlabTrackWindow
 
 
@@ -119,6 +120,8 @@ class SlabTrackBridge:
     interface Jacobian that stabilises the explicit coupling of the stiff contact with the light rail (module
     docstring); None: the linearised Hertz stiffness of the static wheel loads (reference contact, R0 = 0.43 m) if
     they are given, else 0 (pure explicit coupling, no in-element bubble: for prescribed-force runs).
+    lateral_creep_coefficient_n: f22 per wheel [N] at the static loads (``KPContact.static_lateral_creep_coefficients``):
+    turns on the lateral interface Jacobian (``lateral_coupling``; needs static_wheel_loads_n); None: off.
     parallel: solve the track's independent components in numba threads (the window step about 10 % faster on 2
     idle cores: the largest component dominates; leave off when the other subsystems run at the same time on the
     same cores, e.g. one process per node).
@@ -129,7 +132,7 @@ class SlabTrackBridge:
     def __init__(self, bridge: ReducedModel | None, irregularity, wheelset_x0, dt: float,
                  track: SlabTrackParameters | None = None, window: WindowParameters | None = None,
                  static_wheel_loads_n=None, inertial_coupling: bool = True, station_origin_m: float = 0.0,
-                 contact_stiffness_npm=None, parallel: bool = False):
+                 contact_stiffness_npm=None, parallel: bool = False, lateral_creep_coefficient_n=None):
         self.track_params = tp = track or SlabTrackParameters()
         self.window_params = wp = window or WindowParameters()
         wp.check()
@@ -229,6 +232,18 @@ class SlabTrackBridge:
         self._q_new, self._q_corr, self._fq, self._qdd_mon = np.zeros(m), np.zeros(m), np.zeros(m), np.zeros(m)
         self._z_tr, self._z_tr_prev = np.zeros(nw), np.zeros(nw)
         self._has_z_prev = False
+        # lateral interface Jacobian (creep damping on the rail head), on the track's own head lateral velocity
+        self._lat = None
+        if lateral_creep_coefficient_n is not None:
+            if static_wheel_loads_n is None:
+                raise ValueError("SlabTrackBridge: lateral_creep_coefficient_n needs static_wheel_loads_n")
+            f22 = np.broadcast_to(np.asarray(lateral_creep_coefficient_n, float), (nw,))
+            if np.any(f22 > 0):
+                self._lat = LateralJacobian(self.win, f22, np.maximum(np.asarray(static_wheel_loads_n, float), 1.0))
+        self._vy_tr, self._vy_tr_prev, self._vy_pred = np.zeros(nw), np.zeros(nw), np.zeros(nw)
+        self._has_vy_prev = False
+        self._load_est = np.zeros(nw)
+        self._bub_rate = np.zeros((nw, 3))
         names = [f"bridge_{nm}_m" for nm in self.bridge_monitor_names]
         names += [f"bridge_{nm}_acc_ms2" for nm in self.bridge_monitor_names]
         names += ["rail_w0_z_m", "rail_w0_y_m", "rail_w0_roll_rad", "rail_w0_z_acc_ms2", "slab_w0_z_m", "slab_w0_y_m",
@@ -410,6 +425,14 @@ class SlabTrackBridge:
         else:
             loads = None
         self.win.head_states(x, loads, self._bub_prev, disp, vel, self._bub_now, self._bubble)
+        if loads is not None:
+            # the in-element bubble is quasi-static: its displacement is reported, its rate is not (the rate of
+            # g_b P_k would feed the contact-force derivative back explicitly, unstable with the creep damping)
+            rate = self._bub_rate
+            np.subtract(self._bub_now, self._bub_prev, out=rate)
+            rate /= self.dt
+            vel -= rate
+        self._vy_tr[:] = vel[:, 1]                               # track part (the deck is added below)
         if self.m:
             self._deck_rows(x)
             kn.add_deck(disp, vel, self._rz, self._rt, self._ry, self._row_on, self.q, self.qd, self.y_side,
@@ -495,6 +518,7 @@ class SlabTrackBridge:
                 fp = self._f if self._first else self._F_prev
                 kn.hold_step(self.q, self.qd, self._f, fp, *self._hold, self.omega, self.zeta, self._qdd_next)
             y = self.win.step_rhs(fvec)
+            self._lateral_correction(y, xw, pe)
             if jac is not None:
                 np.add(pe[0], self._jacobian_kernel(y, xw, self._zeros_w, pe[0], jac, y), out=self._pt)
             else:
@@ -508,6 +532,8 @@ class SlabTrackBridge:
         self._P_prev[:] = pk
         self._z_tr_prev[:] = self._z_tr
         self._has_z_prev = True
+        self._vy_tr_prev[:] = self._vy_tr
+        self._has_vy_prev = True
         self._bub_prev, self._bub_now = self._bub_now, self._bub_prev
         self.step += 1
         self._have_x = False
@@ -521,6 +547,16 @@ class SlabTrackBridge:
             self.window_drop_max_m = max(self.window_drop_max_m, dropped)
             self.n_shifts += 1
             self._update_cells()
+
+    def _lateral_correction(self, y, xw, pe) -> None:
+        """Lateral interface Jacobian (``lateral_coupling``) on the candidate track state y (in place): the rail
+        head lateral loads of the rails become P~_y + dF_y (the bridge keeps P~_y)."""
+        if self._lat is None:
+            return
+        prev = self._vy_tr_prev if self._has_vy_prev else self._vy_tr
+        np.subtract(2.0 * self._vy_tr, prev, out=self._vy_pred)
+        np.negative(pe[0], out=self._load_est)                   # vertical load estimate N = -P~_z (> 0 down)
+        self._lat.correct(y, self.win.u, self.win.v, xw, self.side, self._vy_pred, self._load_est, self._vx)
 
     def _jacobian_kernel(self, y, xw, deck_z, p_pred, jac, target) -> np.ndarray:
         """dP of the interface Jacobian (kernel ``contact_jacobian``; a work array); target += K_eff^-1 N dP."""
@@ -546,6 +582,7 @@ class SlabTrackBridge:
                            w.a2, w.a3, w._w1, w._w2, *bridge, self.omega, self.zeta, self._w1q, self._rq, *self._r_on,
                            self._p_on, fvec, self._acc_on, self._res)
         w.solve_rhs(fvec)                                          # y = K_eff^-1 r_u in w._rhs
+        self._lateral_correction(w._rhs, xw, pe)
         z_pred, g_b = jac if jac is not None else (self._zeros_w, self._zeros_w)
         kn.coupled_correct(w._rhs, self._rq, self._q_new, w.a0, *self._modal_ops, self._r_tmp, jac is not None, xw,
                            self.side, *w._rail_args, self._deck_zw, pe[0], g_b, z_pred, *self._jac_tables, w.pitch,

@@ -1,0 +1,71 @@
+"""The lateral interface Jacobian (creep damping on the rail head) and the train on slab track with KP contact."""
+import numpy as np
+import pytest
+
+from conftest import scenario_from
+from ttb_core.cosim.model import build_model
+from ttb_core.cosim.runner import run_monolithic
+from ttb_core.track.lateral_coupling import LateralJacobian
+from ttb_core.track.track_bridge import SlabTrackBridge
+
+
+@pytest.fixture(scope="module")
+def window():
+    return SlabTrackBridge(None, None, np.array([0.0]), 1e-4).win
+
+
+def test_patches_equal_a_full_solve_of_a_lateral_head_load(window):
+    w = window
+    lj = LateralJacobian(w, np.full(2, 1e7), np.full(2, 65e3))
+    x = w.station_x(w.n_stations // 2) + 0.31
+    for side in (0, 1):
+        full = w.load_vector([x], [side], [0.0], [1.0], [0.0])
+        w.solve_effective(full)
+        y = np.zeros(w.n)
+        lj.apply([x], [side], [1.0], y)
+        assert np.abs(full - y).max() < 1e-9 * np.abs(full).max()
+
+
+def test_the_correction_satisfies_the_linearised_creep_law_exactly(window):
+    """After correct(): dF = -c (v - v_pred) with v the head lateral velocity of the corrected state (Newmark)."""
+    w = window
+    rng = np.random.default_rng(3)
+    lj = LateralJacobian(w, np.array([1.0e7, 1.1e7]), np.array([6.5e4, 6.6e4]))
+    x = np.full(2, w.station_x(w.n_stations // 2) + 0.2)
+    side = np.array([0, 1])
+    u, v = 1e-6 * rng.standard_normal(w.n), 1e-3 * rng.standard_normal(w.n)
+    y = u + 1e-7 * rng.standard_normal(w.n)
+    v_pred, load, speed = np.array([0.01, -0.02]), np.array([7e4, 5e4]), np.array([97.2])
+    save = w.u.copy(), w.v.copy()
+    try:
+        w.u[:], w.v[:] = u, v
+        df = lj.correct(y, u, v, x, side, v_pred, load, speed).copy()
+    finally:
+        w.u[:], w.v[:] = save
+    v_head = lj.head_lateral(x, side, (2.0 / w.dt) * (y - u) - v)
+    c = np.array([1.0e7, 1.1e7]) * np.cbrt((load / np.array([6.5e4, 6.6e4])) ** 2) / 97.2
+    np.testing.assert_allclose(df, -c * (v_head - v_pred), rtol=1e-4)     # G tabulated at 33 points per bay
+    assert np.all(np.abs(df) > 1.0)                       # a real correction, not a no-op
+
+
+def train_raw(track_model: str) -> dict:
+    """Two cars (T+M) at 350 km/h over German low irregularities, KP + FASTSIM, 0.3 s."""
+    return {"dt_s": 1e-4, "duration_s": 0.3,
+            "vehicle": {"model": "multibody-50dof", "composition": "TM", "front_x_m": -5.0},
+            "track_bridge": {"model": track_model, "irregularity": {"kind": "german-low", "seed": 1,
+                                                                   "start_x_m": -4.0, "length_m": 100.0}},
+            "contact": {"model": "kik-piotrowski"}}
+
+
+def test_lateral_forces_on_slab_track_stay_in_the_range_of_rigid_rails():
+    """Without the Jacobian the creep damping on the light rail head went unstable at high wheel loads: bursts of
+    saturated lateral forces (about 30 kN, mu N) within 0.15 s on this run. With it, the lateral forces stay of
+    the order of those on rigid rails (published range: the paper's maximum is 9.84 kN), Q/P far below 0.8."""
+    out = {}
+    for model in ("rigid", "slab-track"):
+        m = build_model(scenario_from(train_raw(model)))
+        rec = run_monolithic(m).arrays()["/ttb/contact_forces"]
+        out[model] = (np.abs(rec["fy"]).max(), (np.abs(rec["fy"]) / np.maximum(rec["fz"], 1e3)).max())
+    rigid_fy, slab_fy = out["rigid"][0], out["slab-track"][0]
+    assert slab_fy < 1.5 * rigid_fy and slab_fy < 15e3
+    assert out["slab-track"][1] < 0.5
