@@ -27,25 +27,31 @@ def test_patches_equal_a_full_solve_of_a_lateral_head_load(window):
 
 
 def test_the_correction_satisfies_the_linearised_creep_law_exactly(window):
-    """After correct(): dF = -c (v - v_pred) with v the head lateral velocity of the corrected state (Newmark)."""
+    """After correct(): dF = -c (v - v_pred) with v the head lateral velocity of the corrected state, and the
+    correction is a Newmark-consistent change of the step: du = K_eff^-1 N_y dF, dv = (2/h) du, da = (4/h^2) du."""
     w = window
     rng = np.random.default_rng(3)
-    lj = LateralJacobian(w, np.array([1.0e7, 1.1e7]), np.array([6.5e4, 6.6e4]))
+    f22, p0 = np.array([1.0e7, 1.1e7]), np.array([6.5e4, 6.6e4])
+    lj = LateralJacobian(w, f22, p0)
     x = np.full(2, w.station_x(w.n_stations // 2) + 0.2)
     side = np.array([0, 1])
-    u, v = 1e-6 * rng.standard_normal(w.n), 1e-3 * rng.standard_normal(w.n)
-    y = u + 1e-7 * rng.standard_normal(w.n)
+    u0, v0, a0 = 1e-6 * rng.standard_normal(w.n), 1e-3 * rng.standard_normal(w.n), rng.standard_normal(w.n)
+    u, v, a = u0.copy(), v0.copy(), a0.copy()
     v_pred, load, speed = np.array([0.01, -0.02]), np.array([7e4, 5e4]), np.array([97.2])
-    save = w.u.copy(), w.v.copy()
-    try:
-        w.u[:], w.v[:] = u, v
-        df = lj.correct(y, u, v, x, side, v_pred, load, speed).copy()
-    finally:
-        w.u[:], w.v[:] = save
-    v_head = lj.head_lateral(x, side, (2.0 / w.dt) * (y - u) - v)
-    c = np.array([1.0e7, 1.1e7]) * np.cbrt((load / np.array([6.5e4, 6.6e4])) ** 2) / 97.2
+    df = lj.correct(u, v, a, x, side, v_pred, load, speed).copy()
+    v_head = lj.head_lateral(x, side, v)
+    c = f22 * np.cbrt((load / p0) ** 2) / 97.2
     np.testing.assert_allclose(df, -c * (v_head - v_pred), rtol=1e-4)     # G tabulated at 33 points per bay
     assert np.all(np.abs(df) > 1.0)                       # a real correction, not a no-op
+    du = np.zeros(w.n)
+    for j in range(2):
+        e = w.load_vector([x[j]], [side[j]], [0.0], [df[j]], [0.0])
+        w.solve_effective(e)
+        du += e
+    h = w.dt
+    np.testing.assert_allclose(u - u0, du, atol=1e-9 * np.abs(du).max())
+    np.testing.assert_allclose(v - v0, 2 / h * du, atol=1e-9 * 2 / h * np.abs(du).max())
+    np.testing.assert_allclose(a - a0, 4 / h ** 2 * du, atol=1e-9 * 4 / h ** 2 * np.abs(du).max())
 
 
 def train_raw(track_model: str) -> dict:

@@ -8,9 +8,9 @@ one-step lateral compliance: stable only for L < 1/3. The CHN60 rail head on its
 at h = 1e-4 s (an effective one-step mass h^2 / (4 g_y) of 10-12 kg), so L = 0.3 already at the static wheel load
 (c = 7e4 N s/m at 350 km/h) and about 0.5 at twice the load: bursts of saturated lateral creep forces.
 
-What. The track subsystem applies the linearised creep law after its own solve, as it does for the vertical
-contact stiffness (``contact_jacobian``): with v0 the rail head lateral velocities of the candidate state (track
-part, at the wheels at t_{k+1}) and v_pred = 2 v_k - v_{k-1} their extrapolation (consistent with P~),
+What. The track subsystem applies the linearised creep law after its own step, as it does for the vertical
+contact stiffness (``contact_jacobian``): with v0 the rail head lateral velocities of the finished step (track
+part, at the wheels at t_{k+1}; on the bridge after the deck's inertial coupling) and v_pred = 2 v_k - v_{k-1} their extrapolation (consistent with P~),
     dF = -c (v - v_pred),  v = v0 + (2 / h) G dF   ->   (I + c (2 / h) G) dF = -c (v0 - v_pred)
 per wheelset, G = [[g_same, g_other], [g_other, g_same]](xi) tabulated over a bay once; dF enters the rails
 through precomputed local unit responses ("patches") of K_eff^-1 to lateral head loads (the window is uniform).
@@ -187,15 +187,19 @@ class LateralJacobian:
         self.c /= np.maximum(np.repeat(np.asarray(speed_ms, float), 2), 1e-3)
         return self.c
 
-    def correct(self, y, u, v, x_w, side, v_pred, vertical_load_n, speed_ms) -> np.ndarray:
-        """The increments dF for the candidate state y (u_{k+1}; u, v the state at t_k), applied to y; returns dF."""
+    def correct(self, u, v, a, x_w, side, v_pred, vertical_load_n, speed_ms) -> np.ndarray:
+        """Correct the finished Newmark state (u, v, a at t_{k+1}, in place) for the increments dF; returns dF.
+        The increment of the loads at t_{k+1} changes the step by du = K_eff^-1 N_y dF, dv = (2/h) du,
+        da = (4/h^2) du (Newmark trapezoidal relations)."""
         w = self.win
-        np.subtract(y, u, out=self._dv)
-        self._dv *= self.two_over_h
-        self._dv -= v                                   # Newmark: v_{k+1} = (2/h)(u_{k+1} - u_k) - v_k
-        head_lateral_values(x_w, side, *self._args(), self._dv, self.v0)
+        head_lateral_values(x_w, side, *self._args(), v, self.v0)
         c = self.damping(vertical_load_n, speed_ms)
         lateral_increments(x_w, w.x_rail0, w.pitch, self.g_xi, self.g_same, self.g_other, c, self.two_over_h,
                            self.v0, v_pred, self.df)
-        self.apply(x_w, side, self.df, y)
+        du = self._dv
+        du[:] = 0.0
+        self.apply(x_w, side, self.df, du)
+        u += du
+        v += self.two_over_h * du
+        a += (self.two_over_h * self.two_over_h) * du
         return self.df

@@ -518,12 +518,12 @@ class SlabTrackBridge:
                 fp = self._f if self._first else self._F_prev
                 kn.hold_step(self.q, self.qd, self._f, fp, *self._hold, self.omega, self.zeta, self._qdd_next)
             y = self.win.step_rhs(fvec)
-            self._lateral_correction(y, xw, pe)
             if jac is not None:
                 np.add(pe[0], self._jacobian_kernel(y, xw, self._zeros_w, pe[0], jac, y), out=self._pt)
             else:
                 self._pt[:] = pe[0]
             self.win.step_finish(y)
+        self._lateral_correction(xw, pe)
         if self.m:
             self._F_prev[:] = self._f
             self._first = False
@@ -548,15 +548,16 @@ class SlabTrackBridge:
             self.n_shifts += 1
             self._update_cells()
 
-    def _lateral_correction(self, y, xw, pe) -> None:
-        """Lateral interface Jacobian (``lateral_coupling``) on the candidate track state y (in place): the rail
-        head lateral loads of the rails become P~_y + dF_y (the bridge keeps P~_y)."""
+    def _lateral_correction(self, xw, pe) -> None:
+        """Lateral interface Jacobian (``lateral_coupling``) on the finished track step (in place): the rail head
+        lateral loads of the rails become P~_y + dF_y (the bridge keeps P~_y)."""
         if self._lat is None:
             return
         prev = self._vy_tr_prev if self._has_vy_prev else self._vy_tr
         np.subtract(2.0 * self._vy_tr, prev, out=self._vy_pred)
         np.negative(pe[0], out=self._load_est)                   # vertical load estimate N = -P~_z (> 0 down)
-        self._lat.correct(y, self.win.u, self.win.v, xw, self.side, self._vy_pred, self._load_est, self._vx)
+        w = self.win
+        self._lat.correct(w.u, w.v, w.a, xw, self.side, self._vy_pred, self._load_est, self._vx)
 
     def _jacobian_kernel(self, y, xw, deck_z, p_pred, jac, target) -> np.ndarray:
         """dP of the interface Jacobian (kernel ``contact_jacobian``; a work array); target += K_eff^-1 N dP."""
@@ -582,7 +583,6 @@ class SlabTrackBridge:
                            w.a2, w.a3, w._w1, w._w2, *bridge, self.omega, self.zeta, self._w1q, self._rq, *self._r_on,
                            self._p_on, fvec, self._acc_on, self._res)
         w.solve_rhs(fvec)                                          # y = K_eff^-1 r_u in w._rhs
-        self._lateral_correction(w._rhs, xw, pe)
         z_pred, g_b = jac if jac is not None else (self._zeros_w, self._zeros_w)
         kn.coupled_correct(w._rhs, self._rq, self._q_new, w.a0, *self._modal_ops, self._r_tmp, jac is not None, xw,
                            self.side, *w._rail_args, self._deck_zw, pe[0], g_b, z_pred, *self._jac_tables, w.pitch,
