@@ -93,3 +93,30 @@ def test_node_set_equals_the_monolithic_run_on_slab_track_over_a_span(tmp_path, 
     assert set(doc["node_busy_s"]) == {"vehicle", "track_bridge", "contact", "logger"}
     assert all(doc["node_busy_s"][n]["physics"] > 0 for n in ("vehicle", "track_bridge", "contact"))
     assert doc["node_busy_s"]["logger"]["io"] > 0
+
+
+def test_the_default_scenario_is_the_papers_study_with_new_wheels():
+    from ttb_core.scenario import load_scenario
+    sc = load_scenario()
+    assert sc.name == "paper-new"
+    tb, c, v = sc.section("track_bridge"), sc.section("contact"), sc.section("vehicle")
+    assert tb["model"] == "slab-track" and tb["bridge"]["kind"] == "paper" and tb["irregularity"]["kind"] == "german-low"
+    assert c["model"] == "kik-piotrowski" and c["wear_km"] == 0.0
+    assert v["composition"] == "TMMMMMMT" and v["speed_kmh"] == 350.0
+    # the irregularity sample covers the whole run: the last wheelset 0.2 s past the bridge end (x = 507 m)
+    end_front_x = 507.0 + 201.25 + 0.2 * 350 / 3.6
+    assert tb["irregularity"]["start_x_m"] + tb["irregularity"]["length_m"] > end_front_x
+    assert tb["irregularity"]["start_x_m"] > v["front_x_m"]          # the train starts on flat, static rails
+
+
+def test_node_set_equals_the_monolithic_run_on_the_shortened_paper_scenario(tmp_path, domain_id):
+    """The full coupled model (8-car multibody train, KP + FASTSIM on 64 wheels, slab track on the paper
+    bridge), shortened to 0.03 s, through the one-process node set: every array of every topic identical."""
+    from ttb_core.scenario import load_scenario
+    sc = load_scenario("paper-new")
+    r = run_node_set(sc, out=tmp_path / "paper", processes="one", rerun="none", domain_id=domain_id,
+                     duration_s=0.03)
+    assert r.ok and r.steps_done == 300
+    mono = run_monolithic(build_model(sc, 0.03))
+    assert_recordings_equal(read_recording(r.out_dir), mono)
+    assert mono.arrays()["/ttb/contact_forces"]["fz"].size == 300 * 64

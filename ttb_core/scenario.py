@@ -413,4 +413,4 @@ def load_scenario(ref: str | Path | None = None) -> Scenario:
     return validate(raw, str(path), path.parent)
 
 
-DEFAULT_SCENARIO = "quick"
+DEFAULT_SCENARIO = "paper-new"       # the paper's study, new wheels (ttb run, make run)

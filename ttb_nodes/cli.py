@@ -172,7 +172,7 @@ def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="ttb", description="Train-track-bridge dynamic interaction, run as ROS 2 nodes.")
     sub = p.add_subparsers(dest="command", required=True)
     r = sub.add_parser("run", help="run a scenario through the node set and record it")
-    r.add_argument("scenario", nargs="?", default=None, help="built-in scenario name or YAML file (default: quick)")
+    r.add_argument("scenario", nargs="?", default=None, help="built-in scenario name or YAML file (default: paper-new)")
     r.add_argument("--out", default=None, help="bag directory to create (default bags/<scenario>-<time>-<pid>)")
     r.add_argument("--processes", choices=("one", "per-node"), default="one")
     r.add_argument("--rerun", nargs="+", default=["save"], metavar="MODE",
