@@ -96,3 +96,37 @@ def bench_study(scenario_ref: str = "paper-new", duration_s: float | None = None
     out(f"  {'middleware, executor, clock (rest)':32s} {us(ns_wall - booked):9.0f}")
     return dict(scenario=sc.name, steps=n, node_set_wall_s=ns_wall, monolithic_wall_s=mono_wall,
                 ratio=ns_wall / mono_wall, node_busy_s=busy, monolithic_physics_s=mono["physics_s"], bag_mb=bag_mb)
+
+
+def bench_convergence(scenario_ref: str = "paper-new", duration_s: float = 0.6, halvings: int = 2,
+                      out=print) -> list[dict]:
+    """``ttb bench convergence``: the shortened scenario at h, h/2 (, h/4 ...), monolithic; peak wheel-rail
+    forces (vertical fz, lateral |fy| over all wheels and steps) and their change from each step to the next."""
+    import numpy as np
+
+    from ttb_core.cosim.runner import T_FORCES, run_monolithic
+    from ttb_core.scenario import validate
+
+    sc = load_scenario(scenario_ref)
+    rows = []
+    for i in range(halvings + 1):
+        dt = sc.data["dt_s"] / 2 ** i
+        raw = dict(sc.data, dt_s=dt, duration_s=duration_s)
+        s = validate(raw, sc.source, Path(sc.source).parent)
+        t0 = time.perf_counter()
+        a = run_monolithic(build_model(s)).arrays()[T_FORCES]
+        rows.append(dict(dt_s=dt, steps=int(a["step"].size), fz_max_kn=float(a["fz"].max()) / 1e3,
+                         fy_max_kn=float(np.abs(a["fy"]).max()) / 1e3, wall_s=time.perf_counter() - t0))
+    out(f"ttb bench convergence: scenario {sc.name}, {duration_s:g} s of sim time, monolithic runner")
+    out(f"{'h [s]':>10s} {'steps':>7s} {'max fz kN':>10s} {'change %':>9s} {'max |fy| kN':>12s} {'change %':>9s} "
+        f"{'wall s':>7s}")
+    for i, r in enumerate(rows):
+        cz = cy = ""
+        if i:
+            p = rows[i - 1]
+            cz = f"{100 * (p['fz_max_kn'] / r['fz_max_kn'] - 1):+9.2f}"
+            cy = f"{100 * (p['fy_max_kn'] / r['fy_max_kn'] - 1):+9.2f}"
+        out(f"{r['dt_s']:10.2e} {r['steps']:7d} {r['fz_max_kn']:10.2f} {cz:>9s} {r['fy_max_kn']:12.3f} {cy:>9s} "
+            f"{r['wall_s']:7.1f}")
+    out("change % = (peak at the larger step / peak at this step - 1) x 100")
+    return rows

@@ -124,6 +124,12 @@ def _bench_study(a) -> None:
     bench_study(a.scenario or "paper-new", duration_s=a.duration, domain_id=a.domain_id)
 
 
+def _bench_convergence(a) -> None:
+    from .bench_study import bench_convergence
+
+    bench_convergence(a.scenario or "paper-new", duration_s=a.duration or 0.6)
+
+
 def _bench_geometry(a) -> None:
     from ttb_core.geometry import bench_geometry
 
@@ -133,7 +139,7 @@ def _bench_geometry(a) -> None:
 # `ttb bench NAME`: each prints its own table, with its baseline measured in the same run
 BENCHES = {"lockstep": _bench_lockstep, "geometry": _bench_geometry, "contact": _bench_contact,
            "vehicle": _bench_vehicle, "bridge": _bench_bridge, "track-bridge": _bench_track_bridge,
-           "study": _bench_study}
+           "study": _bench_study, "convergence": _bench_convergence}
 
 # modules that add their own subcommands with register(subparsers)
 COMMAND_MODULES = ("cli_geometry", "cli_contact", "cli_vehicle", "cli_bridge", "cli_study")
