@@ -136,24 +136,7 @@ class LateralJacobian:
 
     def _patches(self, tol: float) -> None:
         """Unit responses K_eff^-1 e of a load on a rail node's v / psi / phi (s and a parts), window middle."""
-        w = self.win
-        k0 = (w.n_stations // 2 + 1) * w.n_e
-        starts, lens, vals = [], [], []
-        for pos in (w.pos_s, w.pos_a):
-            for t in LATERAL_TYPES:
-                p = pos[k0, t]
-                e = np.zeros(w.n)
-                e[p] = 1.0
-                w.solve_effective(e)
-                nz = np.nonzero(np.abs(e) > tol * np.abs(e).max())[0]
-                starts.append(nz.min() - p), lens.append(nz.max() - nz.min() + 1), vals.append(e[nz.min():nz.max() + 1])
-        pv = np.zeros((6, max(lens)))
-        for i, v in enumerate(vals):
-            pv[i, :v.size] = v
-        self.pstart, self.plen, self.pval = np.array(starts, np.int64), np.array(lens, np.int64), pv
-        cs = next(c for c in w.components if "rail_s_v" in c.labels)
-        ca = next(c for c in w.components if "rail_a_v" in c.labels)
-        self.bounds = (cs.offset, cs.offset + cs.n, ca.offset, ca.offset + ca.n)
+        self.pstart, self.plen, self.pval, self.bounds = self.win.unit_response_patches(LATERAL_TYPES, "v", tol)
 
     def apply(self, x, side, df, y) -> None:
         """y += K_eff^-1 N_y dF (patches)."""

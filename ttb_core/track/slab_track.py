@@ -642,28 +642,33 @@ class SlabTrackWindow:
         """Second half: a', v' from u' (Newmark relations) and u = u'."""
         kn.newmark_finish(self.u, self.v, self.a, u_new, self.a0, self.a2, self.a3, self.dt)
 
-    def vertical_patches(self, tol: float = 1e-12) -> None:
-        """Unit responses K_eff^-1 e of a load on a rail node's w / theta, s and a parts, at a node in the window
-        middle, truncated below tol x their maximum (the effective matrix is strongly diagonal: about 4 m each way).
-        The window is uniform, so they hold for every node away from its ends (``add_vertical_response``)."""
+    def unit_response_patches(self, dof_types, first_label: str, tol: float = 1e-12):
+        """Unit responses K_eff^-1 e of a load on one DOF of a rail node (types ``dof_types``, s parts then a
+        parts), at a node in the window middle, truncated below tol x their maximum (the effective matrix is
+        strongly diagonal: about 4 m each way). The window is uniform, so they hold for every node away from its
+        ends. Returns (pstart, plen, pval, bounds): patch i has pval[i, :plen[i]] at DOF offsets pstart[i] + 0..
+        from the loaded DOF; bounds = the s and a components holding ``rail_s_<first_label>`` / ``rail_a_...``."""
         k0 = (self.n_stations // 2 + 1) * self.n_e
         starts, lens, vals = [], [], []
-        for kind, pos in ((0, self.pos_s), (1, self.pos_a)):
-            for t in (W, TH):
+        for pos in (self.pos_s, self.pos_a):
+            for t in dof_types:
                 p = pos[k0, t]
                 e = np.zeros(self.n)
                 e[p] = 1.0
                 self.solve_effective(e)
                 nz = np.nonzero(np.abs(e) > tol * np.abs(e).max())[0]
                 starts.append(nz.min() - p), lens.append(nz.max() - nz.min() + 1), vals.append(e[nz.min():nz.max() + 1])
-        lmax = max(lens)
-        pv = np.zeros((4, lmax))
+        pv = np.zeros((len(vals), max(lens)))
         for i, v in enumerate(vals):
             pv[i, :v.size] = v
-        self._pstart, self._plen, self._pval = np.array(starts, np.int64), np.array(lens, np.int64), pv
-        cs = next(c for c in self.components if "rail_s_w" in c.labels)
-        ca = next(c for c in self.components if "rail_a_w" in c.labels)
-        self._pbounds = (cs.offset, cs.offset + cs.n, ca.offset, ca.offset + ca.n)
+        cs = next(c for c in self.components if f"rail_s_{first_label}" in c.labels)
+        ca = next(c for c in self.components if f"rail_a_{first_label}" in c.labels)
+        return (np.array(starts, np.int64), np.array(lens, np.int64), pv,
+                (cs.offset, cs.offset + cs.n, ca.offset, ca.offset + ca.n))
+
+    def vertical_patches(self, tol: float = 1e-12) -> None:
+        """Unit responses of vertical rail loads (w / theta; ``unit_response_patches``, ``add_vertical_response``)."""
+        self._pstart, self._plen, self._pval, self._pbounds = self.unit_response_patches((W, TH), "w", tol)
 
     def add_vertical_response(self, x, side, dp, y: np.ndarray) -> None:
         """y += K_eff^-1 N dP for vertical rail loads dP at x on rails ``side`` (patches; see vertical_patches)."""
