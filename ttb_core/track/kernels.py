@@ -513,16 +513,6 @@ def bridge_predict(q, qd, qdd, f_next, omega, zeta, a0, a1, a2, a3, w1q, rq):
 
 
 @nb.njit(cache=True)
-def bridge_finish(q, qd, qdd, q_new, a0, a2, a3, h):
-    """q'' <- a0 (q' - q) - a2 q' - a3 q'',  q' <- q' + h/2 (q'' + q''_new),  q <- q_new (in place)."""
-    for c in range(q.size):
-        an = a0 * (q_new[c] - q[c]) - a2 * qd[c] - a3 * qdd[c]
-        qd[c] += 0.5 * h * (qdd[c] + an)
-        qdd[c] = an
-        q[c] = q_new[c]
-
-
-@nb.njit(cache=True)
 def bridge_acceleration(f, q, qd, omega, zeta, out):
     """out = f - 2 zeta omega q' - omega^2 q (modal acceleration without the track's relative inertia)."""
     for c in range(q.size):
@@ -995,7 +985,7 @@ def coupled_correct(y, rq, q_new, a0, lowrank, r_data, r_ind, r_ptr, p_mat, z_st
     (``modal_solve``: q' and u' in y), then with the interface Jacobian the increment dP on the total rail heights
     (``deck_heights``, ``contact_jacobian``) applied to the rails (patches, in corr) and to the bridge (its modal
     force, a second ``modal_solve``; ``apply_correction``), else pt = P~; finally the Newmark updates of track
-    (``newmark_finish``) and bridge (``bridge_finish``)."""
+    and bridge (both ``newmark_finish``: the same trapezoidal relations)."""
     modal_solve(y, rq, q_new, a0, lowrank, r_data, r_ind, r_ptr, p_mat, z_start, z_len, z_off, z_vals, s_chol, db,
                 dinv_b, w_mat, e_mat, res, acc, g, eg, r_tmp)
     if jacobian:
@@ -1009,4 +999,4 @@ def coupled_correct(y, rq, q_new, a0, lowrank, r_data, r_ind, r_ptr, p_mat, z_st
     else:
         pt[:] = p_pred
     newmark_finish(u, v, a, y, a0, a2, a3, h)
-    bridge_finish(q, qd, qdd, q_new, a0, a2, a3, h)
+    newmark_finish(q, qd, qdd, q_new, a0, a2, a3, h)
