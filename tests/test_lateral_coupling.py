@@ -75,3 +75,18 @@ def test_lateral_forces_on_slab_track_stay_in_the_range_of_rigid_rails():
     rigid_fy, slab_fy = out["rigid"][0], out["slab-track"][0]
     assert slab_fy < 1.5 * rigid_fy and slab_fy < 15e3
     assert out["slab-track"][1] < 0.5
+
+
+def test_on_a_bridge_the_lateral_correction_leaves_no_bias():
+    """On the bridge (inertial coupling) the correction must act on the finished step: applied to the track solve
+    before the deck's inertial part it built a lateral bias that pushed the train into the flanges within 0.4 s
+    of entering the bridge (wheelset shift -9 mm). Here: two cars over a 32 m span for 0.4 s."""
+    raw = train_raw("slab-track")
+    raw["duration_s"] = 0.4
+    raw["track_bridge"]["bridge"] = {"kind": "span", "span_m": 32.0, "start_x_m": -3.0}
+    m = build_model(scenario_from(raw))
+    assert m.track_bridge.inertial_coupling and m.track_bridge._lat is not None
+    rec = run_monolithic(m).arrays()
+    y = rec["/ttb/wheelsets"]["y"].reshape(m.n_steps, -1)
+    fy = rec["/ttb/contact_forces"]["fy"]
+    assert np.abs(y).max() < 3e-3 and np.abs(fy).max() < 15e3
