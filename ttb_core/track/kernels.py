@@ -333,10 +333,11 @@ def line_rows(xq, node_x, seg_lo, seg_hi, w, sw, v, sv, tw, arm_y, arm_z, hermit
 
 @nb.njit(cache=True)
 def rail_head_states(x_ws, x0, le, n_el, phi_v, phi_l, e_head, sigma, pos_s, pos_a, u, v, ei_v, kga_v, ei_l, kga_l,
-                     gj, bubble, pz, py, pm, bub_prev, dt, has_prev, out_d, out_v, bub_now):
+                     gj, bubble, pz, py, pm, out_d, out_v):
     """Rail head z, y, roll (out_d) and rates (out_v) under both wheels of every wheelset at x_ws, from the window
-    state (u, v) plus the in-element quasi-static bubble under the previous step's rail loads (pz, py, pm per
-    wheel w = 2 i + s); the bubble rate is its backward difference (bub_prev of the previous step)."""
+    state (u, v); the displacements include the in-element quasi-static bubble under the rail loads (pz, py, pm per
+    wheel w = 2 i + s), the rates do not (the rate of g_b P would feed the contact-force derivative back
+    explicitly: unstable with the creep damping, docs/track.md section 4)."""
     nv = np.empty(4)
     nl = np.empty(4)
     vu = np.empty(5)
@@ -376,18 +377,12 @@ def rail_head_states(x_ws, x0, le, n_el, phi_v, phi_l, e_head, sigma, pos_s, pos
             w_ = 2 * i + s
             roll_b = gt * (pm[w_] - e_head * py[w_])
             b0, b1, b2 = gv * pz[w_], gl * py[w_] - e_head * roll_b, roll_b
-            bub_now[w_, 0], bub_now[w_, 1], bub_now[w_, 2] = b0, b1, b2
             out_d[w_, 0] = wd + b0
             out_d[w_, 1] = yd - e_head * pd + b1
             out_d[w_, 2] = pd + b2
-            if has_prev:
-                out_v[w_, 0] = wv + (b0 - bub_prev[w_, 0]) / dt
-                out_v[w_, 1] = yv - e_head * pv + (b1 - bub_prev[w_, 1]) / dt
-                out_v[w_, 2] = pv + (b2 - bub_prev[w_, 2]) / dt
-            else:
-                out_v[w_, 0] = wv
-                out_v[w_, 1] = yv - e_head * pv
-                out_v[w_, 2] = pv
+            out_v[w_, 0] = wv
+            out_v[w_, 1] = yv - e_head * pv
+            out_v[w_, 2] = pv
 
 
 @nb.njit(cache=True)

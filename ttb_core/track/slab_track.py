@@ -601,15 +601,15 @@ class SlabTrackWindow:
                        getattr(self, state), out)
         return float(out[0]), float(out[1]), float(out[2])
 
-    def head_states(self, x_ws, loads, bub_prev, out_d, out_v, bub_now, bubble: bool | None = None) -> None:
+    def head_states(self, x_ws, loads, out_d, out_v, bubble: bool | None = None) -> None:
         """Rail head displacement and rate under both wheels of every wheelset (kernel ``rail_head_states``);
-        loads (3, n_wheels): the rail fz, fy, mx for the in-element bubble (None: no bubble, no bubble rate);
-        bub_prev: the bubble of the previous step (for its rate)."""
+        loads (3, n_wheels): the rail fz, fy, mx for the in-element bubble in the displacements (None: no bubble).
+        The rates are those of the FE field: the quasi-static bubble has no rate (docs/track.md section 4)."""
         has = loads is not None
         lp = loads if has else np.zeros((3, out_d.shape[0]))
         bubble = (self.params.rail_bubble if bubble is None else bubble) and has
         kn.rail_head_states(np.ascontiguousarray(x_ws, float), *self._rail_args, self.u, self.v, *self._bubble_args,
-                            bubble, lp[0], lp[1], lp[2], bub_prev, self.dt, has, out_d, out_v, bub_now)
+                            bubble, lp[0], lp[1], lp[2], out_d, out_v)
 
     # ------------------------------------------------------------------------------------------ dynamics
     def step(self, f_next: np.ndarray) -> None:

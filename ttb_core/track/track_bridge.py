@@ -194,7 +194,6 @@ class SlabTrackBridge:
         self._vx = np.zeros(nws)
         self._have_x = False
         self._fk = None
-        self._bub_prev, self._bub_now = np.zeros((nw, 3)), np.zeros((nw, 3))
         self._disp, self._vel = np.zeros((nw, 3)), np.zeros((nw, 3))
         self._fvec = np.zeros(self.win.n)
         self.window_drop_max_m = 0.0
@@ -243,7 +242,6 @@ class SlabTrackBridge:
         self._vy_tr, self._vy_tr_prev, self._vy_pred = np.zeros(nw), np.zeros(nw), np.zeros(nw)
         self._has_vy_prev = False
         self._load_est = np.zeros(nw)
-        self._bub_rate = np.zeros((nw, 3))
         names = [f"bridge_{nm}_m" for nm in self.bridge_monitor_names]
         names += [f"bridge_{nm}_acc_ms2" for nm in self.bridge_monitor_names]
         names += ["rail_w0_z_m", "rail_w0_y_m", "rail_w0_roll_rad", "rail_w0_z_acc_ms2", "slab_w0_z_m", "slab_w0_y_m",
@@ -363,8 +361,8 @@ class SlabTrackBridge:
         """(n_wheels, 3) rail head z, y, roll for the current state, the bubble under ``loads`` (3, n_wheels) if
         the bubble is on (no irregularity)."""
         nw = self.n_wheels
-        disp, vel, tmp = np.zeros((nw, 3)), np.zeros((nw, 3)), np.zeros((nw, 3))
-        self.win.head_states(x_ws, loads if self._bubble else None, tmp, disp, vel, tmp, self._bubble)
+        disp, vel = np.zeros((nw, 3)), np.zeros((nw, 3))
+        self.win.head_states(x_ws, loads if self._bubble else None, disp, vel, self._bubble)
         if self.m:
             self._deck_rows(np.ascontiguousarray(x_ws, float))
             kn.add_deck(disp, vel, self._rz, self._rt, self._ry, self._row_on, self.q, self.qd, self.y_side,
@@ -390,8 +388,6 @@ class SlabTrackBridge:
         loads = np.vstack((fz, zero, zero))
         self._P_prev = loads.copy()
         self._pt[:] = fz
-        if self._bubble:
-            self._bub_prev[:] = self.win.bubble_displacements(xw, fz)
         self.z_reference_m = self._rail_total(x0, loads)[:, 0].copy()
         self._z_tr[:] = self.z_reference_m                # the Jacobian variable: total (coupled) or track part
         if self.m and not self.inertial_coupling:
@@ -424,14 +420,7 @@ class SlabTrackBridge:
             loads[0] = self._pt
         else:
             loads = None
-        self.win.head_states(x, loads, self._bub_prev, disp, vel, self._bub_now, self._bubble)
-        if loads is not None:
-            # the in-element bubble is quasi-static: its displacement is reported, its rate is not (the rate of
-            # g_b P_k would feed the contact-force derivative back explicitly, unstable with the creep damping)
-            rate = self._bub_rate
-            np.subtract(self._bub_now, self._bub_prev, out=rate)
-            rate /= self.dt
-            vel -= rate
+        self.win.head_states(x, loads, disp, vel, self._bubble)     # rates without the quasi-static bubble
         self._vy_tr[:] = vel[:, 1]                               # track part (the deck is added below)
         if self.m:
             self._deck_rows(x)
@@ -534,7 +523,6 @@ class SlabTrackBridge:
         self._has_z_prev = True
         self._vy_tr_prev[:] = self._vy_tr
         self._has_vy_prev = True
-        self._bub_prev, self._bub_now = self._bub_now, self._bub_prev
         self.step += 1
         self._have_x = False
         self._fk = None
