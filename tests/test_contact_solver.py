@@ -320,3 +320,42 @@ def test_cli_json_and_no_overwrite(tmp_path):
                 args += [f"{k}={v}"]
         with pytest.raises(ContactCLIError, match=msg):
             _cli(args + bad)
+
+
+# ------------------------------------------------------------------------------------ continuity on the table
+
+def _fz_at(tab, work, yq, rq, zc):
+    """fz of the left and right wheel at table shift yq, roll offset rq, centre height zc (no tangential)."""
+    from ttb_core.contact.kp_contact import evaluate_wheels
+    two = np.full(2, 1.0)
+    evaluate_wheels(tab, work, np.array([yq, yq]), np.array([rq, rq]), np.asarray(zc, float), np.array([yq, yq]),
+                    np.array([V]), 0 * two, 0 * two, np.zeros(1), np.zeros(1), np.zeros(1), np.array([V / 0.43]),
+                    MU, tangential=False)
+    return work.res[:, 2].copy()
+
+
+def test_wheel_loads_are_continuous_across_the_table_grid_lines():
+    """Crossing a grid line of the contact table (shift or roll offset) changes the wheel load by no more than the
+    smooth variation across it: the first version jumped by up to 37 % where a tread zone splits in two at one
+    node (new S1002 / CHN60, 5.70 mm, -1.5 mrad: 78.4 -> 49.8 kN), which made wheel loads chatter at the step rate."""
+    from ttb_core.contact.kp_contact import _Work
+    from ttb_core.cosim.model import kp_contact_table
+    table = kp_contact_table("S1002", 0.0, "CHN60")
+    tab = TableArrays(table)
+    work = _Work(2, tab.kmax, tab.t.size, 20, 40)
+    eps = 1e-10
+    worst = 0.0
+    jumps = []
+    for i in range(5, tab.y.size - 5, 3):
+        for j in range(1, tab.ro.size - 1):
+            for delta in (4e-5, 8e-5, 1.2e-4):
+                zc = tab.z0[i, j, :] - delta
+                for dy, dr in ((eps, 0.0), (0.0, eps)):          # across the node's shift and roll lines
+                    lo = _fz_at(tab, work, tab.y[i] - dy + 0.3e-4 * (dr > 0), tab.ro[j] - dr + 0.2e-3 * (dy > 0), zc)
+                    hi = _fz_at(tab, work, tab.y[i] + dy + 0.3e-4 * (dr > 0), tab.ro[j] + dr + 0.2e-3 * (dy > 0), zc)
+                    rel = np.abs(hi - lo) / np.maximum(np.abs(hi) + np.abs(lo), 2e3)
+                    worst = max(worst, float(rel.max()))
+                    if rel.max() > 1e-3:
+                        jumps.append((i, j, delta, dy, dr, lo, hi))
+    assert not jumps, f"{len(jumps)} jumps across grid lines, e.g. {jumps[:3]}"
+    assert worst < 1e-3

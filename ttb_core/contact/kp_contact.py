@@ -58,13 +58,13 @@ __all__ = ["KPContact", "TableArrays", "table_arrays", "evaluate_wheels", "stati
 
 N_STRIPS = 20            # strips per patch (per-step default; refinement study in docs/contact_kp.md)
 N_GAUSS = 8              # Gauss nodes in x for S2 (theta = (pi/2) u^2 substitution)
-MAXP = 6                 # patches per wheel kept (a worn wheel has <= 3)
+MAXP = 16                # patch rows per wheel (a worn wheel has <= 3 patches; up to 4 nodes x 3 blended)
 FLANGE_ANGLE = np.deg2rad(60.0)
 S_MATCH = 3e-3
 _FS, _FGAP, _FY, _FZ, _FU, _FANG, _FRAD = (F_IDX[k] for k in ("s", "gap", "y", "z", "u_rail", "angle", "radius"))
 # per-patch output columns
-P_FN, P_TREF, P_TL, P_TR, P_ANG, P_YR, P_ZR, P_YW, P_UR, P_R, P_DELTA, P_AREA, P_PMAX, P_A, P_B, P_ZONE = range(16)
-NPF = 16
+P_FN, P_TREF, P_TL, P_TR, P_ANG, P_YR, P_ZR, P_YW, P_UR, P_R, P_DELTA, P_AREA, P_PMAX, P_A, P_B, P_ZONE, P_W = range(17)
+NPF = 17
 
 
 def nadal_limit(gamma, mu):
@@ -176,10 +176,12 @@ def _edge(ta, tb, t0, dt, hs, nt, d0, hmin):
 
 @nb.njit(cache=True, nogil=True)
 def _wheel_kp(y, ro, z0t, nzt, zones, sep, rho, t0, dt, side, yq, rq, zc, eps, estar, ns, uq, wq,
-              hbuf, rbuf, fbuf, pout, sy, sdy, sxl, spk, s_base):
-    """KP patches of one wheel at shift yq, roll offset rq, centre height zc (table frame).
+              hbuf, rbuf, fbuf, pout, sy, sdy, sxl, spk, s_base, p_start):
+    """KP patches of one wheel at shift yq, roll offset rq, centre height zc (table frame), on the zones
+    interpolated between the grid nodes (``_solve_all`` calls it at the nodes themselves).
 
-    Writes per patch rows of pout (NPF columns) and strips from s_base; returns (n_patches, delta_w)."""
+    Writes per patch rows of pout (NPF columns) from row p_start and strips from s_base; returns
+    (index after the last patch row, delta_w)."""
     nt = hbuf.shape[1]
     kmax = zones.shape[3]
     i, wy = _bracket(y, yq)
@@ -199,7 +201,7 @@ def _wheel_kp(y, ro, z0t, nzt, zones, sep, rho, t0, dt, side, yq, rq, zc, eps, e
             wsum += w
     z0 /= wsum
     delta_w = z0 - zc
-    npch = 0
+    npch = p_start
     nzb = nzt[bi, bj, side]
     for k in range(nzb):
         sm = zones[bi, bj, side, k, _FS]
@@ -373,18 +375,55 @@ def _wheel_kp(y, ro, z0t, nzt, zones, sep, rho, t0, dt, side, yq, rq, zc, eps, e
 
 
 @nb.njit(cache=True, nogil=True)
+def _triangle(wy, wr):
+    """Linear interpolation on the cell's triangles (split along the (1, 0)-(0, 1) diagonal): three nodes (a, b)
+    as offsets in (shift, roll) and their weights; continuous across the diagonal and the cell edges."""
+    if wy + wr <= 1.0:
+        return 0, 0, 1.0 - wy - wr, 1, 0, wy, 0, 1, wr
+    return 1, 1, wy + wr - 1.0, 1, 0, 1.0 - wr, 0, 1, 1.0 - wy
+
+
+@nb.njit(cache=True, nogil=True)
 def _solve_all(y, ro, z0t, nzt, zones, sep, rho, t0, dt, yq, rq, zc, yshift,
                vx, vy_rel, vz_rel, yaw, yaw_rate, roll_rate, spin, eps, estar, g_mod, mu, ns, nx, uq, wq,
                cs0, cds, cvals, want_tangential,
-               hbuf, rbuf, fbuf, pout, npw, sy, sdy, sxl, spk, sxt, off, pfn, cxi, ceta, cphi, smu, l1, l2, l3,
-               ofx, ofy, omz, oslip, wres):
-    """All wheels of one table: KP patches (pout (nw, MAXP, NPF), npw), creepages, one FASTSIM pass."""
+               hbuf, rbuf, fbuf, pout, npw, sy, sdy, sxl, spk, sxt, off, pfn, cxi, ceta, cphi,
+               smu, l1, l2, l3, ofx, ofy, omz, oslip, wres):
+    """All wheels of one table: KP patches (pout (nw, MAXP, NPF), npw rows per wheel), creepages, one FASTSIM
+    pass.
+
+    Node blending (docs/contact_kp.md, "Continuity on the table"): each wheel is evaluated at the three nodes of
+    its grid triangle (the cell in shift x roll offset split along a diagonal) with the same rigid approach
+    delta = z0(yq, rq) - zc (z0 linear on the triangle), and the node results are blended by the triangle's linear
+    weights: each node's patches enter FASTSIM whole and their forces are
+    scaled by the weight (column P_W). The result is exact at the nodes and continuous in (yq, rq, zc) also where
+    a zone appears, splits or merges between nodes, which interpolating the zones themselves is not (it jumped by
+    up to 37 % of the wheel load at such grid lines). ``_merge_patches`` reports them per wheel-profile position."""
     nw = yq.size
     maxp = pout.shape[1]
     for w in range(nw):
         side = w % 2
-        n, dw = _wheel_kp(y, ro, z0t, nzt, zones, sep, rho, t0, dt, side, yq[w], rq[w], zc[w], eps, estar, ns,
-                          uq, wq, hbuf, rbuf, fbuf, pout[w], sy, sdy, sxl, spk, w * maxp * ns)
+        base = w * maxp * ns
+        i, wy = _bracket(y, yq[w])
+        j, wr = _bracket(ro, rq[w])
+        if y.size == 1:
+            wy = 0.0
+        if ro.size == 1:
+            wr = 0.0
+        a0, b0, w0, a1, b1, w1, a2, b2, w2 = _triangle(wy, wr)
+        dw = (w0 * z0t[i + a0, j + b0, side] + w1 * z0t[i + a1, j + b1, side] + w2 * z0t[i + a2, j + b2, side]
+              - zc[w])
+        n = 0
+        for c in range(3):
+            a, b, wgt = (a0, b0, w0) if c == 0 else ((a1, b1, w1) if c == 1 else (a2, b2, w2))
+            if wgt <= 1e-15:
+                continue
+            zcn = z0t[i + a, j + b, side] - dw                # the same approach at the node
+            m, _ = _wheel_kp(y, ro, z0t, nzt, zones, sep, rho, t0, dt, side, y[i + a], ro[j + b], zcn, eps,
+                             estar, ns, uq, wq, hbuf, rbuf, fbuf, pout[w], sy, sdy, sxl, spk, base, n)
+            for p in range(n, m):
+                pout[w, p, P_W] = wgt
+            n = m
         npw[w] = n
     # gather patches (contiguous)
     np_tot = 0
@@ -442,6 +481,14 @@ def _solve_all(y, ro, z0t, nzt, zones, sep, rho, t0, dt, yq, rq, zc, yshift,
             ofy[q] = 0.0
             omz[q] = 0.0
             oslip[q] = 0.0
+    for q in range(np_tot):                            # blended node patches: forces times their weight
+        pr = pout[int(wres[q, 3]), int(wres[q, 4])]
+        wgt = pr[P_W]
+        if wgt != 1.0:
+            pr[P_FN] *= wgt
+            ofx[q] *= wgt
+            ofy[q] *= wgt
+            omz[q] *= wgt
     return np_tot
 
 
@@ -481,9 +528,58 @@ def _resultants(pout, npw, wres, np_tot, ofx, ofy, omz, yshift, zc, sgn_field, o
             out[w, 9] = pr[P_ANG]
 
 
+@nb.njit(cache=True, nogil=True)
+def _merge_patches(pout, wres, np_tot, ofx, ofy, omz, nrep, mrg):
+    """Reported patches: the node patches of one wheel at the same wheel-profile position (within S_MATCH) are one
+    patch, forces summed (already weighted), geometry and creepages averaged with the node weights; nrep[w] = the
+    number of reported patches of wheel w. Rows of mrg (in wheel order): wheel, y_rail, z_rail, y_wheel, angle, fn,
+    a, b, area, pmax, fx, fs, xi, eta, phi. Returns the number of rows."""
+    nm = 0
+    for w in range(nrep.size):
+        nrep[w] = 0
+    first = 0
+    for q in range(np_tot):
+        w = int(wres[q, 3])
+        if q == 0 or int(wres[q - 1, 3]) != w:
+            first = nm
+        pr = pout[w, int(wres[q, 4])]
+        c = -1
+        for r in range(first, nm):
+            if abs(mrg[r, 3] / mrg[r, 15] - pr[P_YW]) <= S_MATCH:
+                c = r
+                break
+        if c < 0:
+            c = nm
+            nm += 1
+            nrep[w] += 1
+            for k in range(mrg.shape[1]):
+                mrg[c, k] = 0.0
+            mrg[c, 0] = w
+        wgt = pr[P_W]
+        mrg[c, 15] += wgt
+        mrg[c, 1] += wgt * pr[P_YR]
+        mrg[c, 2] += wgt * pr[P_ZR]
+        mrg[c, 3] += wgt * pr[P_YW]
+        mrg[c, 4] += wgt * pr[P_ANG]
+        mrg[c, 5] += pr[P_FN]
+        mrg[c, 6] += wgt * pr[P_A]
+        mrg[c, 7] += wgt * pr[P_B]
+        mrg[c, 8] += wgt * pr[P_AREA]
+        mrg[c, 9] += wgt * pr[P_PMAX]
+        mrg[c, 10] += ofx[q]
+        mrg[c, 11] += ofy[q]
+        mrg[c, 12] += wgt * wres[q, 0]
+        mrg[c, 13] += wgt * wres[q, 1]
+        mrg[c, 14] += wgt * wres[q, 2]
+    for r in range(nm):
+        wsum = mrg[r, 15]
+        for k in (1, 2, 3, 4, 6, 7, 8, 9, 12, 13, 14):
+            mrg[r, k] /= wsum
+    return nm
+
+
 # ------------------------------------------------------------------------------------------------ Python API
 
-_PATCH_COLS = np.array([P_YR, P_ZR, P_YW, P_ANG, P_FN, P_A, P_B, P_AREA, P_PMAX])
 
 
 class _Work:
@@ -496,12 +592,14 @@ class _Work:
         self.fbuf = np.empty((kmax, 12))
         self.pout = np.zeros((nw, MAXP, NPF))
         self.npw = np.zeros(nw, np.int64)
+        self.nrep = np.zeros(nw, np.int64)
         for nm in ("sy", "sdy", "sxl", "spk", "sxt", "cxi", "ceta", "cphi", "smu", "l1", "l2", "l3"):
             setattr(self, nm, np.zeros(ms))
         self.off = np.zeros(nw * MAXP + 1, np.int64)
         npm = nw * MAXP
         self.pfn, self.ofx, self.ofy, self.omz, self.oslip = (np.zeros(npm) for _ in range(5))
         self.wres = np.zeros((npm, 5))
+        self.mrg = np.zeros((npm, 16))
         self.res = np.zeros((nw, 10))
 
 
@@ -563,11 +661,13 @@ def static_state(tab: TableArrays, loads, y=0.0, eps=EPS_DEFAULT, e=E_STEEL, nu=
                         zero1, zero1, zero1, np.ones(1), 1.0, eps, e, nu, ns, 2, n_gauss, tangential=False)
         return work.res[side, 2]
 
-    def z0(side, r):
+    def z0(side, r):                     # linear on the grid triangle, as in the kernel
         i, wy = _bracket(tab.y, y)
+        j, wr = _bracket(tab.ro, r)
+        wy, wr = (wy if tab.y.size > 1 else 0.0), (wr if tab.ro.size > 1 else 0.0)
+        a0, b0, w0, a1, b1, w1, a2, b2, w2 = _triangle(wy, wr)
         zz = tab.z0[:, :, side]
-        col = zz[i] * (1 - wy) + zz[min(i + 1, tab.y.size - 1)] * wy
-        return float(np.interp(r, tab.ro, col))
+        return float(w0 * zz[i + a0, j + b0] + w1 * zz[i + a1, j + b1] + w2 * zz[i + a2, j + b2])
 
     def approach(side, r):
         z0s = z0(side, r)
@@ -730,11 +830,11 @@ class KPContact:
         wheel, prow, pfx, pfs, pcr = [], [], [], [], []
         for (tab, wsi, wi, work), npt in zip(self.groups, counts):
             res[wi] = work.res
-            npw[wi] = work.npw
-            w_loc, p_loc = work.wres[:npt, 3].astype(np.int64), work.wres[:npt, 4].astype(np.int64)
-            wheel.append(wi[w_loc])
-            prow.append(work.pout[w_loc, p_loc][:, _PATCH_COLS])
-            pfx.append(work.ofx[:npt]), pfs.append(work.ofy[:npt]), pcr.append(work.wres[:npt, :3])
+            nm = _merge_patches(work.pout, work.wres, npt, work.ofx, work.ofy, work.omz, work.nrep, work.mrg)
+            npw[wi] = work.nrep
+            mrg = work.mrg[:nm]
+            wheel.append(wi[mrg[:, 0].astype(np.int64)])
+            prow.append(mrg[:, 1:10]), pfx.append(mrg[:, 10]), pfs.append(mrg[:, 11]), pcr.append(mrg[:, 12:15])
         if not np.all(np.isfinite(res)):
             raise FloatingPointError(f"contact step {step}: non-finite contact force (bug; inputs were finite)")
         lost = npw == 0
@@ -816,12 +916,12 @@ def bench_contact(out=print, table=None, repeats: int = 5, n_wheels: int = 64, s
         t0 = time.perf_counter()
         fastsim_strips_kernel(*fsargs)
         bf = min(bf, time.perf_counter() - t0)
-    npat = np.bincount(work.npw[:n_wheels], minlength=4)
+    npat = np.bincount(f.n_patches, minlength=4)
     r = dict(wheels=n_wheels, patches=int(npt), patches_per_wheel_hist=npat.tolist(),
              solve_s=best, solve_evals_per_s=n_wheels / best, kernel_evals_per_s=n_wheels / bk,
              fastsim_only_evals_per_s=n_wheels / bf, fastsim_only_patches_per_s=npt / bf,
              n_strips=c.ns, nx=c.nx, n_gauss=c.ng)
-    out(f"contact (KP + FASTSIM), {n_wheels} wheels, {npt} patches (wheels with 0/1/2/3 patches: "
+    out(f"contact (KP + FASTSIM), {n_wheels} wheels, {npt} node patches (wheels with 0/1/2/3 patches: "
         f"{npat[:4].tolist()}), {c.ns} strips x {c.nx}, one core:")
     out(f"  KPContact.solve (incl. messages): {r['solve_evals_per_s']:10.0f} wheel evaluations/s "
         f"({best * 1e3:.2f} ms per step)")
