@@ -135,3 +135,32 @@ def test_cli_irregularity(tmp_path, capsys):
         a.fn(a)
     with pytest.raises(SystemExit):
         p.parse_args(["irregularity", "--spectrum", "german-mid", "--length", "10"])
+
+
+def test_a_refined_sample_is_the_same_record():
+    """One phase per spectral line in the band: dx / 4 gives the same record (same period) at more points."""
+    a = sample_german("german-low", 300.0, seed=4, dx_m=0.25)
+    b = sample_german("german-low", 300.0, seed=4, dx_m=0.0625)
+    assert a.period_m == b.period_m
+    for f in ("z_left_m", "z_right_m", "y_left_m", "y_right_m"):
+        np.testing.assert_allclose(getattr(b, f)[::4], getattr(a, f), atol=1e-12)
+
+
+def test_the_interpolated_rail_profile_has_a_continuous_slope():
+    """A 1 m harmonic sampled at 1/16 m: the spline reproduces it and its slope to 0.1 % (the wheel's vertical
+    velocity V dz/dx); linear interpolation has slope kinks of 20 % of the slope amplitude at every sample."""
+    dx, lam, amp = 1.0 / 16, 1.0, 1e-4
+    x = np.arange(0.0, 20.0 + dx / 2, dx)
+    z = amp * np.sin(2 * np.pi * x / lam)
+    m = MeasuredIrregularity(x, z, z, 0 * z, 0 * z)
+    xq = np.linspace(2.0, 18.0, 4001)
+    np.testing.assert_allclose(m.at(xq)[0], amp * np.sin(2 * np.pi * xq / lam), atol=1e-3 * amp)
+    h = 1e-7
+    slope = (m.at(xq + h)[0] - m.at(xq - h)[0]) / (2 * h)
+    exact = amp * 2 * np.pi / lam * np.cos(2 * np.pi * xq / lam)
+    np.testing.assert_allclose(slope, exact, atol=1e-3 * amp * 2 * np.pi / lam)
+    knots = x[(x > 2.0) & (x < 18.0)]                  # left and right slopes at the samples agree
+    left = (m.at(knots)[0] - m.at(knots - h)[0]) / h
+    right = (m.at(knots + h)[0] - m.at(knots)[0]) / h
+    assert np.abs(left - right).max() < 1e-3 * amp * 2 * np.pi / lam
+    assert np.all(m.at(np.array([-0.01, 20.01]))[0] == 0.0)

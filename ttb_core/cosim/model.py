@@ -48,10 +48,11 @@ def build_irregularity(spec: dict):
 
 
 def german_irregularity(spec: dict) -> MeasuredIrregularity:
-    """One seeded German-spectrum sample from start_x_m over length_m, faded in over ramp_m (raised cosine)."""
+    """One seeded German-spectrum sample from start_x_m over length_m, faded in over ramp_m (raised cosine),
+    sampled at lambda_min / 16 (16 points on the shortest wavelength) and splined (``MeasuredIrregularity``)."""
     from ..track.spectrum import sample_german
     lmin, lmax = float(spec["wavelength_min_m"]), float(spec["wavelength_max_m"])
-    s = sample_german(spec["kind"], float(spec["length_m"]), int(spec["seed"]), dx_m=min(0.25, lmin / 4),
+    s = sample_german(spec["kind"], float(spec["length_m"]), int(spec["seed"]), dx_m=lmin / 16,
                       wavelength_band_m=(lmin, lmax), x0_m=float(spec["start_x_m"]))
     ramp = float(spec["ramp_m"])
     u = np.clip((s.x_m - s.x_m[0]) / ramp, 0.0, 1.0) if ramp > 0 else np.ones_like(s.x_m)

@@ -43,7 +43,12 @@ class HarmonicIrregularity:
 
 @dataclass(frozen=True)
 class MeasuredIrregularity:
-    """Linear interpolation in a table x [m] -> left/right vertical and lateral [m]; zero outside it."""
+    """A table x [m] -> left/right vertical and lateral [m], interpolated by a C2 cubic spline through the samples
+    (not-a-knot ends; straight line for two samples), zero outside the table.
+
+    The spline keeps the rail profile's slope and curvature continuous: linear interpolation puts a slope kink at
+    every sample, i.e. a jump of the vertical / lateral velocity V dz/dx under a wheel at speed V (with 0.25 m
+    samples of a 1 m wavelength, 0.1 m/s jumps every 2.6 ms at 350 km/h: impacts that are not on the track)."""
 
     x_m: np.ndarray
     z_left_m: np.ndarray
@@ -51,9 +56,31 @@ class MeasuredIrregularity:
     y_left_m: np.ndarray
     y_right_m: np.ndarray
 
+    def __post_init__(self):
+        x = np.asarray(self.x_m, float)
+        cols = np.column_stack([np.asarray(getattr(self, f), float)
+                                for f in ("z_left_m", "z_right_m", "y_left_m", "y_right_m")])
+        if x.ndim != 1 or x.size < 2 or cols.shape[0] != x.size or not np.all(np.diff(x) > 0):
+            raise IrregularityFileError(f"irregularity table: x_m must be increasing with >= 2 samples and every "
+                                        f"column as long as x_m (got {x.size} x values, columns of {cols.shape[0]})")
+        if x.size == 2:
+            slope = (cols[1] - cols[0]) / (x[1] - x[0])
+            coef = np.stack([np.zeros_like(slope), np.zeros_like(slope), slope, cols[0]])[:, None, :]
+        else:
+            from scipy.interpolate import CubicSpline
+            coef = CubicSpline(x, cols, bc_type="not-a-knot").c          # (4, n - 1, 4) local polynomials
+        object.__setattr__(self, "_x", x)
+        object.__setattr__(self, "_coef", np.ascontiguousarray(coef))
+
     def at(self, x):
-        f = lambda v: np.interp(x, self.x_m, v, left=0.0, right=0.0)  # noqa: E731
-        return f(self.z_left_m), f(self.z_right_m), f(self.y_left_m), f(self.y_right_m)
+        """(z_left, z_right, y_left, y_right) at x [m]: the spline, 0 outside [x_m[0], x_m[-1]]."""
+        x = np.asarray(x, float)
+        xs, c = self._x, self._coef
+        i = np.clip(np.searchsorted(xs, x, side="right") - 1, 0, xs.size - 2)
+        u = (x - xs[i])[:, None]
+        v = ((c[0, i] * u + c[1, i]) * u + c[2, i]) * u + c[3, i]
+        v[(x < xs[0]) | (x > xs[-1])] = 0.0
+        return v[:, 0], v[:, 1], v[:, 2], v[:, 3]
 
 
 CSV_COLUMNS = "x_m, z_left_mm, z_right_mm, y_left_mm, y_right_mm"

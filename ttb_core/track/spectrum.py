@@ -18,7 +18,8 @@ Sample: spectral representation on an FFT grid (Shinozuka & Deodatis, Appl. Mech
     eta(x) = sum_k sqrt(2 S(O_k) dO) cos(O_k x + phi_k),  O_k = k dO,  dO = 2 pi / P,  phi_k ~ U(0, 2 pi)
 for O_k in the wavelength band [lambda_min, lambda_max] (default 1-80 m), P >= max(length, 4 lambda_max)
 the period of the generated record; the returned length is the first ``length_m`` of it. Over a full period
-var(eta) = sum_k S(O_k) dO (the band integral of S up to the grid quadrature).
+var(eta) = sum_k S(O_k) dO (the band integral of S up to the grid quadrature). One phase is drawn per line in
+the band, so a sample refined by dx / 2^m (the same period P) is the same record at more points.
 """
 from __future__ import annotations
 
@@ -130,11 +131,11 @@ class IrregularitySample:
     period_m: float = 0.0
 
     def to_measured(self) -> MeasuredIrregularity:
-        """The same sample as a ``MeasuredIrregularity`` (linear interpolation, zero outside)."""
+        """The same sample as a ``MeasuredIrregularity`` (cubic spline through the samples, zero outside)."""
         return MeasuredIrregularity(self.x_m, self.z_left_m, self.z_right_m, self.y_left_m, self.y_right_m)
 
     def at(self, x):
-        """(z_left, z_right, y_left, y_right) at x by linear interpolation (zero outside the sample)."""
+        """(z_left, z_right, y_left, y_right) at x by the cubic spline of ``to_measured`` (zero outside the sample)."""
         return self.to_measured().at(np.asarray(x, float))
 
     def rms(self) -> dict:
@@ -173,14 +174,14 @@ def sample_german(spectrum: str | GermanSpectrum = "german-low", length_m: float
     d_omega = 2 * math.pi / period
     k = np.arange(n // 2 + 1)
     omega = k * d_omega
-    band = (omega >= o_min) & (omega <= o_max)
+    band = np.flatnonzero((omega >= o_min) & (omega <= o_max))
     rng = np.random.default_rng(seed)
     comps = {}
     for name in COMPONENTS:                                   # fixed draw order: reproducible per seed
-        phases = rng.uniform(0.0, 2 * math.pi, size=k.size)
-        amp = np.where(band, np.sqrt(2.0 * spec.component(name)(omega) * d_omega), 0.0)
+        phases = rng.uniform(0.0, 2 * math.pi, size=band.size)   # one per line in the band: the same record
+        amp = np.sqrt(2.0 * spec.component(name)(omega[band]) * d_omega)   # for dx / 2^m (same period)
         spec_c = np.zeros(n, complex)
-        spec_c[: k.size] = amp * np.exp(1j * phases)
+        spec_c[band] = amp * np.exp(1j * phases)
         comps[name] = np.real(np.fft.ifft(spec_c) * n)[:n_out]   # sum_k a_k cos(O_k x + phi_k)
     x = x0_m + dx_m * np.arange(n_out)
     v, a, dz, g = comps["vertical"], comps["alignment"], comps["cross_level"], comps["gauge"]
