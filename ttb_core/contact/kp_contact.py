@@ -162,10 +162,22 @@ def _lin_eval(tq, t0, dt, r, nt):
 
 
 @nb.njit(cache=True, nogil=True)
+def _asinh_diff(y2, y1, ax):
+    """asinh(y2 / ax) - asinh(y1 / ax) = ln((y2 + r2) / (y1 + r1)), r = sqrt(ax^2 + y^2), y + r taken as
+    ax^2 / (r - y) for y < 0 (no cancellation): one log for the two asinh."""
+    r2 = np.sqrt(ax * ax + y2 * y2)
+    r1 = np.sqrt(ax * ax + y1 * y1)
+    a2 = y2 + r2 if y2 >= 0.0 else ax * ax / (r2 - y2)
+    a1 = y1 + r1 if y1 >= 0.0 else ax * ax / (r1 - y1)
+    return np.log(a2 / a1)
+
+
+@nb.njit(cache=True, nogil=True)
 def _edge(ta, tb, t0, dt, hs, nt, d0, hmin):
-    """Zero of g = d0 - (hs - hmin) between ta (g <= 0) and tb (g > 0): bisection on the cubic (40 halvings)."""
+    """Zero of g = d0 - (hs - hmin) between ta (g <= 0) and tb (g > 0): bisection on the cubic (26 halvings of the
+    0.2 mm sample step: 3e-12 m)."""
     a, b = ta, tb
-    for _ in range(40):
+    for _ in range(26):
         m = 0.5 * (a + b)
         if d0 - (_hs_eval(m, t0, dt, hs, nt) - hmin) > 0.0:
             b = m
@@ -333,13 +345,11 @@ def _wheel_kp(y, ro, z0t, nzt, zones, sep, rho, t0, dt, side, yq, rq, zc, eps, e
                         y1 = tc - tp - 0.5 * dy
                         y2 = tc - tp + 0.5 * dy
                         acc = 0.0
-                        for qq in range(uq.size):
-                            th = 0.5 * np.pi * uq[qq] * uq[qq]
-                            ax = xl * np.sin(th)
+                        for qq in range(uq.size):        # uq = sin(theta_q), wq = w_q pi u_q cos^2(theta_q)
+                            ax = xl * uq[qq]
                             if ax <= 0.0:
                                 continue
-                            cth = np.cos(th)
-                            acc += wq[qq] * np.pi * uq[qq] * cth * cth * (np.arcsinh(y2 / ax) - np.arcsinh(y1 / ax))
+                            acc += wq[qq] * _asinh_diff(y2, y1, ax)
                         s2 += 2.0 * xl * xl * acc
                 if s2 <= 0.0 or s1 <= 0.0 or delta_p <= 0.0:
                     continue
@@ -626,10 +636,13 @@ _GAUSS = {}
 
 
 def _gauss(n):
+    """S2's x-quadrature after theta = (pi/2) u^2: (sin theta_q, w_q pi u_q cos^2 theta_q) on n Gauss nodes in u."""
     g = _GAUSS.get(n)
     if g is None:
         u, w = np.polynomial.legendre.leggauss(int(n))
-        g = _GAUSS[n] = (np.ascontiguousarray(0.5 * (u + 1.0)), np.ascontiguousarray(0.5 * w))
+        u, w = 0.5 * (u + 1.0), 0.5 * w
+        th = 0.5 * np.pi * u * u
+        g = _GAUSS[n] = (np.ascontiguousarray(np.sin(th)), np.ascontiguousarray(w * np.pi * u * np.cos(th) ** 2))
     return g
 
 
