@@ -554,6 +554,21 @@ def write_report(summaries: dict, sources: dict, failures: list[dict], static: d
             cells = [_f(v) for v in vals]
         w(f"| {k} | " + " | ".join(cells) + " |")
     w("")
+    # numerical health
+    w("## Numerical health of the runs\n")
+    w("Second differences of every wheel load over three consecutive steps, |f(k+1) - 2 f(k) + f(k-1)|: above "
+      "50 kN they are step-rate content, not physics (a 1 kHz oscillation needs 125 kN amplitude to reach it; "
+      "ttb_core/analysis/health.py). Loss of contact: wheel-steps with no KP patch (fz = 0).\n")
+    w("| quantity | " + " | ".join(present) + " |")
+    w("|---|" + "---|" * len(present))
+    for key, label in (("step_rate_oscillation_wheel_steps", "wheel-steps with a second difference > 50 kN"),
+                       ("wheel_load_second_difference_max_kn", "largest second difference [kN]"),
+                       ("loss_of_contact_wheel_steps", "wheel-steps without contact"),
+                       ("loss_of_contact_longest_steps", "longest loss of contact [steps of 0.1 ms]"),
+                       ("wheel_steps", "wheel-steps in the run")):
+        cells = [_f((summaries[sc].get("numerical_health") or {}).get(key)) for sc in present]
+        w(f"| {label} | " + " | ".join(cells) + " |")
+    w("")
     # limits
     w("## Reference limits\n")
     w("| quantity | limit | standard / source | note |")

@@ -32,6 +32,7 @@ import math
 import numpy as np
 
 from ..cosim.runner import T_FORCES, T_TRACK_MONITOR, T_VEHICLE_MONITOR, Recording
+from .health import force_health
 from .safety import moving_mean, ride_comfort, running_safety
 
 CAR_LENGTH_M = 25.0              # CRH2C car length: the axle-group passage period is L_car / v
@@ -295,6 +296,7 @@ def study_summary(rec: Recording, static_wheel_loads_n, speed_ms: float, dt_s: f
     out["wheel_rail_lateral_force_max_at"] = {**_wheel(wy), "t_s": float(forces["t"][np.argmax(np.abs(fy[:, wy]))])}
     out["wheel_rail_vertical_force_min_kn"] = float(fz.min() / 1e3)
     out["static_wheel_load_kn"] = [float(p0.min() / 1e3), float(p0.max() / 1e3)]
+    out["numerical_health"] = force_health(fz)            # step-rate oscillation, loss of contact
 
     # bridge
     tb = _monitor_table(rec, arrays, T_TRACK_MONITOR)
