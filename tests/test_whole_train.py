@@ -10,6 +10,8 @@ was before node blending (zones interpolated between table nodes) this window ha
 """
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from ttb_core.analysis.health import force_health
@@ -24,7 +26,6 @@ def test_the_8_car_train_runs_at_350_kmh_over_irregularities_without_step_rate_o
     sc = load_scenario("paper-new")
     raw = dict(sc.data)
     raw["duration_s"] = WINDOW_S
-    from pathlib import Path
     model = build_model(validate(raw, sc.source, Path(sc.source).parent))
     assert model.vehicle.n_wheelsets == 32 and abs(model.vehicle.speed_ms * 3.6 - 350.0) < 1e-9
     rec = run_monolithic(model)
