@@ -133,7 +133,8 @@ def test_summary_of_a_synthetic_run_has_the_analytic_answers():
     w1 = 0.896 * (20.0 ** 3 * 0.325 * f_s ** 2 / f_s) ** 0.1
     assert s["sperling_vertical"] == pytest.approx(w1, rel=1e-6)
     assert s["ride_comfort_per_car"]["car0"]["sperling_vertical"] == pytest.approx(w1 * 0.5 ** 0.3, rel=1e-6)
-    assert s["car_body_vertical_acc_max_ms2"] == pytest.approx(0.2, rel=1e-3)
+    assert s["car_body_vertical_acc_max_ms2"] == pytest.approx(0.2, rel=1e-2)       # 0.4-40 Hz band pass
+    assert s["car_body_vertical_acc_max_unfiltered_ms2"] == pytest.approx(0.2, rel=1e-3)
     assert s["wall_time_s"] == 12.5 and s["steps"] == n and s["sim_time_s"] == pytest.approx(n * dt)
     json.dumps(s)                                                # plain JSON types only
 
@@ -322,3 +323,15 @@ def test_no_trend_is_drawn_from_a_numerically_zero_bridge_response():
     t = {row["trend"]: row["met"] for row in st.check_trends(new, worn)}
     assert t["bridge displacements barely change with wear"] is None
     assert t["wear raises the main-span vertical acceleration much more than the max vertical wheel-rail force"] is None
+
+
+def test_car_body_band_pass_keeps_0_4_to_40_hz_and_removes_drift_and_high_frequencies():
+    """The car-body accelerations are checked band-passed 0.4-40 Hz (the limits' convention): a 2 Hz line passes,
+    a 0.05 Hz drift and a 300 Hz line (e.g. a bogie-frame or contact resonance) do not."""
+    dt = 1e-4
+    t = np.arange(0, 20.0, dt)
+    mid = 0.3 * np.sin(2 * np.pi * 2.0 * t)
+    x = mid + 1.0 * np.sin(2 * np.pi * 0.05 * t) + 0.8 * np.sin(2 * np.pi * 300.0 * t)
+    y = st.bandpass(x, dt, *st.CAR_BODY_BAND_HZ)
+    core = slice(int(5 / dt), int(15 / dt))                       # away from the record's ends
+    assert np.abs(y[core] - mid[core]).max() < 0.01 * 0.3

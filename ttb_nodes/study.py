@@ -576,7 +576,7 @@ def write_report(summaries: dict, sources: dict, failures: list[dict], static: d
     for quantity, _key, limit, op, std, note in REFERENCE_LIMITS:
         w(f"| {quantity} | {op} {limit:g} | {std} | {_cell(note)} |")
     w("")
-    w("Checked (2 m means for Q/P, dP/P and H; car-body accelerations unfiltered max |a| over the cars' centre, "
+    w("Checked (2 m means for Q/P, dP/P and H; car-body accelerations max |a| band-passed 0.4-40 Hz over the cars' centre, "
       "front and rear points; Sperling max over the cars and the 5 s windows; deck acceleration max |a| over the "
       "girder and track-line vertical monitors):\n")
     w("| quantity | standard | limit | " + " | ".join(present) + " |")

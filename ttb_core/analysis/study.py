@@ -114,6 +114,7 @@ REFERENCE_LIMITS = (
      "EN 1990 Annex A2; TB 10621", "ballastless track"),
 )
 H_LIMIT_OFFSET_KN = {"gb": 15.0, "tb": 10.0}      # H <= offset + P0/3 (GB/T 5599-2019, TB 10621)
+CAR_BODY_BAND_HZ = (0.4, 40.0)                     # car-body accelerations checked band-passed (GB/T 5599-2019 style)
 
 
 # ------------------------------------------------------------------------------------------ signal processing
@@ -144,6 +145,19 @@ def lowpass(x, dt_s: float, corner_hz: float, order: int = 4) -> np.ndarray:
         return x.copy()
     sos = butter(order, corner_hz, btype="low", fs=1.0 / dt_s, output="sos")
     return sosfiltfilt(sos, x) if x.size > 3 * (2 * len(sos) + 1) else x.copy()
+
+
+def bandpass(x, dt_s: float, lo_hz: float, hi_hz: float, order: int = 4) -> np.ndarray:
+    """Zero-phase Butterworth band pass lo_hz..hi_hz (second-order sections; the record unchanged if too short)."""
+    from scipy.signal import butter, sosfiltfilt
+
+    x = np.asarray(x, float)
+    hi = min(hi_hz, 0.45 / dt_s)
+    sos = butter(order, [lo_hz, hi], btype="band", fs=1.0 / dt_s, output="sos")
+    if x.size <= 3 * (2 * len(sos) + 1):
+        return x.copy()
+    pad = min(x.size - 1, int(round(3.0 / (lo_hz * dt_s))))     # odd extension over 3 periods of the low corner
+    return sosfiltfilt(sos, x, padlen=pad)
 
 
 def acceleration_psd(acc, dt_s: float, fs_hz: float = PSD_FS_HZ) -> dict:
@@ -379,7 +393,9 @@ def study_summary(rec: Recording, static_wheel_loads_n, speed_ms: float, dt_s: f
     for d, c in (("vertical", "z"), ("lateral", "y")):
         chans = [v for k, v in vm.items() if k.startswith("car") and
                  k.endswith((f"_body_{c}_acc_ms2", f"_body_front_{c}_acc_ms2", f"_body_rear_{c}_acc_ms2"))]
-        out[f"car_body_{d}_acc_max_ms2"] = max(_absmax(v) for v in chans) if chans else None
+        out[f"car_body_{d}_acc_max_ms2"] = (max(_absmax(bandpass(v, dt_s, *CAR_BODY_BAND_HZ)) for v in chans)
+                                            if chans else None)
+        out[f"car_body_{d}_acc_max_unfiltered_ms2"] = max(_absmax(v) for v in chans) if chans else None
 
     # run facts
     run_info = run_info or {}
