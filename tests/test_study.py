@@ -102,8 +102,9 @@ def test_summary_of_a_synthetic_run_has_the_analytic_answers():
         "bridge_main_mid_y_acc_ms2": 0.0138 * np.sin(2 * np.pi * 1.53 * t),
     }
     f_s = 2.0                                                    # Sperling: 10 whole cycles in the 5 s window
-    cars = {"car0_body_z_acc_ms2": 0.1 * np.sin(2 * np.pi * f_s * t), "car0_body_y_acc_ms2": np.zeros(n),
-            "car1_body_z_acc_ms2": 0.2 * np.sin(2 * np.pi * f_s * t), "car1_body_y_acc_ms2": np.zeros(n)}
+    # cosines: whole cycles that continue smoothly into the mirrored ends of the band pass
+    cars = {"car0_body_z_acc_ms2": 0.1 * np.cos(2 * np.pi * f_s * t), "car0_body_y_acc_ms2": np.zeros(n),
+            "car1_body_z_acc_ms2": 0.2 * np.cos(2 * np.pi * f_s * t), "car1_body_y_acc_ms2": np.zeros(n)}
     rec = synthetic(n, dt, nw, fz=0.8 * p0, fy=fy, bridge=bridge, cars=cars)
     s = st.study_summary(rec, p0, V, dt, run_info={"wall_s": 12.5, "n_steps": n})
     assert set(st.SUMMARY_KEYS) <= set(s)
@@ -335,3 +336,7 @@ def test_car_body_band_pass_keeps_0_4_to_40_hz_and_removes_drift_and_high_freque
     y = st.bandpass(x, dt, *st.CAR_BODY_BAND_HZ)
     core = slice(int(5 / dt), int(15 / dt))                       # away from the record's ends
     assert np.abs(y[core] - mid[core]).max() < 0.01 * 0.3
+    # a record that ends during a slow drift (0.6 m/s^2 over the last 5 s): the end adds no large transient
+    u = np.clip((t - 15.0) / 5.0, 0.0, 1.0)
+    y = st.bandpass(mid + 0.6 * (3 * u ** 2 - 2 * u ** 3), dt, *st.CAR_BODY_BAND_HZ)
+    assert np.abs(y).max() < 1.15 * 0.3

@@ -148,7 +148,10 @@ def lowpass(x, dt_s: float, corner_hz: float, order: int = 4) -> np.ndarray:
 
 
 def bandpass(x, dt_s: float, lo_hz: float, hi_hz: float, order: int = 4) -> np.ndarray:
-    """Zero-phase Butterworth band pass lo_hz..hi_hz (second-order sections; the record unchanged if too short)."""
+    """Zero-phase Butterworth band pass lo_hz..hi_hz (second-order sections; the record unchanged if too short).
+
+    The record is mirrored at its ends over three periods of lo_hz: a run ends in motion, and the point-reflected
+    (odd) extension would add twice its last value as an offset step (+35 % on a car-body record of paper-new)."""
     from scipy.signal import butter, sosfiltfilt
 
     x = np.asarray(x, float)
@@ -156,8 +159,8 @@ def bandpass(x, dt_s: float, lo_hz: float, hi_hz: float, order: int = 4) -> np.n
     sos = butter(order, [lo_hz, hi], btype="band", fs=1.0 / dt_s, output="sos")
     if x.size <= 3 * (2 * len(sos) + 1):
         return x.copy()
-    pad = min(x.size - 1, int(round(3.0 / (lo_hz * dt_s))))     # odd extension over 3 periods of the low corner
-    return sosfiltfilt(sos, x, padlen=pad)
+    pad = min(x.size - 1, int(round(3.0 / (lo_hz * dt_s))))     # mirrored over 3 periods of the low corner
+    return sosfiltfilt(sos, x, padtype="even", padlen=pad)
 
 
 def acceleration_psd(acc, dt_s: float, fs_hz: float = PSD_FS_HZ) -> dict:
