@@ -204,7 +204,7 @@ def analyse_bag(scenario: str, bag: str | Path) -> dict:
     """Summary and figure series of one bag: {scenario, summary, series, source}."""
     from ttb_core.analysis.study import frozen, study_series, study_summary
     from ttb_core.cosim.model import build_model, build_vehicle
-    from ttb_core.cosim.runner import T_FORCES, T_TRACK_MONITOR, T_VEHICLE_MONITOR
+    from ttb_core.cosim.runner import T_EVENTS, T_FORCES, T_TRACK_MONITOR, T_VEHICLE_MONITOR
     from ttb_core.scenario import load_scenario
 
     from .bag import read_recording
@@ -216,7 +216,7 @@ def analyse_bag(scenario: str, bag: str | Path) -> dict:
         n_full, why = int(build_model(sc).n_steps), None
     except Exception as e:                    # the bag stays analysable whatever the track code does
         n_full, why = None, f"the scenario's model did not build ({type(e).__name__}: {e}): full-run length unknown"
-    rec = frozen(read_recording(bag, topics=[T_FORCES, T_TRACK_MONITOR, T_VEHICLE_MONITOR]))
+    rec = frozen(read_recording(bag, topics=[T_FORCES, T_TRACK_MONITOR, T_VEHICLE_MONITOR, T_EVENTS]))
     info = read_run_info(bag)
     summary = study_summary(rec, vehicle.static_wheel_loads(), vehicle.speed_ms, sc.dt, run_info=info)
     summary["n_steps_full_run"] = n_full
