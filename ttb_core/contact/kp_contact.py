@@ -187,76 +187,29 @@ def _edge(ta, tb, t0, dt, hs, nt, d0, hmin):
 
 
 @nb.njit(cache=True, nogil=True)
-def _wheel_kp(y, ro, z0t, nzt, zones, sep, rho, t0, dt, side, yq, rq, zc, eps, estar, ns, uq, wq,
+def _wheel_kp(z0t, nzt, zones, sep, rho, t0, dt, side, i, j, zc, eps, estar, ns, uq, wq,
               hbuf, rbuf, fbuf, pout, sy, sdy, sxl, spk, s_base, p_start):
-    """KP patches of one wheel at shift yq, roll offset rq, centre height zc (table frame), on the zones
-    interpolated between the grid nodes (``_solve_all`` calls it at the nodes themselves).
+    """KP patches of one wheel at the table node (shift i, roll offset j), centre height zc (table frame).
 
     Writes per patch rows of pout (NPF columns) from row p_start and strips from s_base; returns
     (index after the last patch row, delta_w)."""
     nt = hbuf.shape[1]
-    kmax = zones.shape[3]
-    i, wy = _bracket(y, yq)
-    j, wr = _bracket(ro, rq)
-    ni = 2 if y.size > 1 else 1
-    nj = 2 if ro.size > 1 else 1
-    # nearest node
-    bi = i + (1 if (ni == 2 and wy > 0.5) else 0)
-    bj = j + (1 if (nj == 2 and wr > 0.5) else 0)
-    z0 = 0.0
-    wsum = 0.0
-    for a in range(ni):
-        for b in range(nj):
-            w = (wy if a == 1 else 1.0 - wy) if ni == 2 else 1.0
-            w *= (wr if b == 1 else 1.0 - wr) if nj == 2 else 1.0
-            z0 += w * z0t[i + a, j + b, side]
-            wsum += w
-    z0 /= wsum
-    delta_w = z0 - zc
+    delta_w = z0t[i, j, side] - zc
     npch = p_start
-    nzb = nzt[bi, bj, side]
-    for k in range(nzb):
-        sm = zones[bi, bj, side, k, _FS]
+    for k in range(nzt[i, j, side]):
         for q in range(fbuf.shape[1]):
-            fbuf[k, q] = 0.0
+            fbuf[k, q] = zones[i, j, side, k, q]
         for q in range(nt):
-            hbuf[k, q] = 0.0
-            rbuf[k, q] = 0.0
-        wf = 0.0
-        for a in range(ni):
-            for b in range(nj):
-                w = (wy if a == 1 else 1.0 - wy) if ni == 2 else 1.0
-                w *= (wr if b == 1 else 1.0 - wr) if nj == 2 else 1.0
-                if w <= 1e-15:
-                    continue
-                nz = nzt[i + a, j + b, side]
-                kk = -1
-                best = S_MATCH
-                for c in range(nz):
-                    ds = abs(zones[i + a, j + b, side, c, _FS] - sm)
-                    if ds <= best:
-                        best = ds
-                        kk = c
-                if kk < 0:
-                    continue
-                wf += w
-                for q in range(fbuf.shape[1]):
-                    fbuf[k, q] += w * zones[i + a, j + b, side, kk, q]
-                for q in range(nt):
-                    hh = sep[i + a, j + b, side, kk, q]
-                    rr = rho[i + a, j + b, side, kk, q]
-                    if np.isfinite(hh) and np.isfinite(rr) and np.isfinite(hbuf[k, q]):
-                        hbuf[k, q] += w * hh
-                        rbuf[k, q] += w * rr
-                    else:
-                        hbuf[k, q] = np.nan        # outside the zone at one node: outside (conservative)
-                        rbuf[k, q] = np.nan
-        for q in range(fbuf.shape[1]):
-            fbuf[k, q] /= wf
+            hh = sep[i, j, side, k, q]
+            rr = rho[i, j, side, k, q]
+            if np.isfinite(hh) and np.isfinite(rr):
+                hbuf[k, q] = hh
+                rbuf[k, q] = rr
+            else:
+                hbuf[k, q] = np.nan                  # outside the zone's basin
+                rbuf[k, q] = np.nan
         hmin_all = 1e300
         for q in range(nt):
-            hbuf[k, q] /= wf
-            rbuf[k, q] /= wf
             if np.isfinite(hbuf[k, q]) and hbuf[k, q] < hmin_all:
                 hmin_all = hbuf[k, q]
         if hmin_all > 1e299:
@@ -429,8 +382,8 @@ def _solve_all(y, ro, z0t, nzt, zones, sep, rho, t0, dt, yq, rq, zc, yshift,
             if wgt <= 1e-15:
                 continue
             zcn = z0t[i + a, j + b, side] - dw                # the same approach at the node
-            m, _ = _wheel_kp(y, ro, z0t, nzt, zones, sep, rho, t0, dt, side, y[i + a], ro[j + b], zcn, eps,
-                             estar, ns, uq, wq, hbuf, rbuf, fbuf, pout[w], sy, sdy, sxl, spk, base, n)
+            m, _ = _wheel_kp(z0t, nzt, zones, sep, rho, t0, dt, side, i + a, j + b, zcn, eps, estar, ns, uq, wq,
+                             hbuf, rbuf, fbuf, pout[w], sy, sdy, sxl, spk, base, n)
             for p in range(n, m):
                 pout[w, p, P_W] = wgt
             n = m
