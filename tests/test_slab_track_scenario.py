@@ -120,3 +120,17 @@ def test_node_set_equals_the_monolithic_run_on_the_shortened_paper_scenario(tmp_
     mono = run_monolithic(build_model(sc, 0.03))
     assert_recordings_equal(read_recording(r.out_dir), mono)
     assert mono.arrays()["/ttb/contact_forces"]["fz"].size == 300 * 64
+
+
+def test_per_node_processes_equal_the_monolithic_run_on_the_shortened_paper_scenario(tmp_path, domain_id):
+    """Each node in its own process on the paper bridge: bit-identical to the monolithic run here. The bridge's
+    Craig-Bampton reduction is not bit-reproducible from process to process (multithreaded LAPACK, ~3e-10);
+    every process loads the one published in the reduction cache (ttb_core.bridge.cache)."""
+    from ttb_core.scenario import load_scenario
+    sc = load_scenario("paper-new")
+    r = run_node_set(sc, out=tmp_path / "paper-per-node", processes="per-node", rerun="none", domain_id=domain_id,
+                     duration_s=0.25)                      # the front wheelset is on the bridge after 0.2 s
+    assert r.ok and r.steps_done == 2500
+    mono = run_monolithic(build_model(sc, 0.25))
+    assert np.abs(mono.channel("/ttb/track_bridge_monitor", "bridge_approach_left1_mid_z_m")).max() > 1e-5
+    assert_recordings_equal(read_recording(r.out_dir), mono)

@@ -98,9 +98,13 @@ def default_duration_s(vehicle: VerticalTrain, beam: BeamParameters) -> float:
 
 @functools.lru_cache(maxsize=4)
 def paper_bridge_reduced(cutoff_hz: float, refine: int, damping_ratio: float):
-    """The paper's bridge (with the loaded track's mass, as the relative track formulation needs), reduced."""
+    """The paper's bridge (with the loaded track's mass, as the relative track formulation needs), reduced; the
+    same bits in every process of the machine (``ttb_core.bridge.cache``)."""
+    from ..bridge.cache import cache_key, cached_reduction
     from ..bridge.paper_bridge import build_paper_bridge
-    return build_paper_bridge(refine=refine).reduce(cutoff_hz=cutoff_hz, damping_ratio=damping_ratio)
+    return cached_reduction("paper-bridge", cache_key("paper", cutoff_hz, refine, damping_ratio),
+                            lambda: build_paper_bridge(refine=refine).reduce(cutoff_hz=cutoff_hz,
+                                                                             damping_ratio=damping_ratio))
 
 
 def build_bridge(spec: dict):
