@@ -58,7 +58,7 @@ __all__ = ["KPContact", "TableArrays", "table_arrays", "evaluate_wheels", "stati
 
 N_STRIPS = 20            # strips per patch (per-step default; refinement study in docs/contact_kp.md)
 N_GAUSS = 8              # Gauss nodes in x for S2 (theta = (pi/2) u^2 substitution)
-MAXP = 16                # patch rows per wheel (a worn wheel has <= 3 patches; up to 4 nodes x 3 blended)
+MAXP = 16                # patch rows per wheel (a worn wheel has <= 3 patches; 3 blended nodes: <= 9, margin)
 FLANGE_ANGLE = np.deg2rad(60.0)
 S_MATCH = 3e-3
 _FS, _FGAP, _FY, _FZ, _FU, _FANG, _FRAD = (F_IDX[k] for k in ("s", "gap", "y", "z", "u_rail", "angle", "radius"))
@@ -347,6 +347,25 @@ def _triangle(wy, wr):
 
 
 @nb.njit(cache=True, nogil=True)
+def _triangle_z0(y, ro, z0t, side, yq, rq):
+    """(i, j, grid triangle of ``_triangle``, z0 linear on it) at shift yq, roll offset rq; a grid axis with one
+    value has weight 0 on its second node (never read)."""
+    i, wy = _bracket(y, yq)
+    j, wr = _bracket(ro, rq)
+    if y.size == 1:
+        wy = 0.0
+    if ro.size == 1:
+        wr = 0.0
+    a0, b0, w0, a1, b1, w1, a2, b2, w2 = _triangle(wy, wr)
+    z0 = 0.0
+    for c in range(3):
+        a, b, wgt = (a0, b0, w0) if c == 0 else ((a1, b1, w1) if c == 1 else (a2, b2, w2))
+        if wgt > 0.0:
+            z0 += wgt * z0t[i + a, j + b, side]
+    return i, j, a0, b0, w0, a1, b1, w1, a2, b2, w2, z0
+
+
+@nb.njit(cache=True, nogil=True)
 def _solve_all(y, ro, z0t, nzt, zones, sep, rho, t0, dt, yq, rq, zc, yshift,
                vx, vy_rel, vz_rel, yaw, yaw_rate, roll_rate, spin, eps, estar, g_mod, mu, ns, nx, uq, wq,
                cs0, cds, cvals, want_tangential,
@@ -367,15 +386,8 @@ def _solve_all(y, ro, z0t, nzt, zones, sep, rho, t0, dt, yq, rq, zc, yshift,
     for w in range(nw):
         side = w % 2
         base = w * maxp * ns
-        i, wy = _bracket(y, yq[w])
-        j, wr = _bracket(ro, rq[w])
-        if y.size == 1:
-            wy = 0.0
-        if ro.size == 1:
-            wr = 0.0
-        a0, b0, w0, a1, b1, w1, a2, b2, w2 = _triangle(wy, wr)
-        dw = (w0 * z0t[i + a0, j + b0, side] + w1 * z0t[i + a1, j + b1, side] + w2 * z0t[i + a2, j + b2, side]
-              - zc[w])
+        i, j, a0, b0, w0, a1, b1, w1, a2, b2, w2, z0 = _triangle_z0(y, ro, z0t, side, yq[w], rq[w])
+        dw = z0 - zc[w]
         n = 0
         for c in range(3):
             a, b, wgt = (a0, b0, w0) if c == 0 else ((a1, b1, w1) if c == 1 else (a2, b2, w2))
@@ -627,13 +639,8 @@ def static_state(tab: TableArrays, loads, y=0.0, eps=EPS_DEFAULT, e=E_STEEL, nu=
                         zero1, zero1, zero1, np.ones(1), 1.0, eps, e, nu, ns, 2, n_gauss, tangential=False)
         return work.res[side, 2]
 
-    def z0(side, r):                     # linear on the grid triangle, as in the kernel
-        i, wy = _bracket(tab.y, y)
-        j, wr = _bracket(tab.ro, r)
-        wy, wr = (wy if tab.y.size > 1 else 0.0), (wr if tab.ro.size > 1 else 0.0)
-        a0, b0, w0, a1, b1, w1, a2, b2, w2 = _triangle(wy, wr)
-        zz = tab.z0[:, :, side]
-        return float(w0 * zz[i + a0, j + b0] + w1 * zz[i + a1, j + b1] + w2 * zz[i + a2, j + b2])
+    def z0(side, r):                     # linear on the grid triangle, the kernel's own function
+        return float(_triangle_z0(tab.y, tab.ro, tab.z0, side, float(y), float(r))[-1])
 
     def approach(side, r):
         z0s = z0(side, r)
