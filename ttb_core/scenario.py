@@ -59,6 +59,7 @@ Schema (defaults in brackets)::
       clock_every_steps: int >= 1   /clock decimation [10]
       rerun_every_steps: int >= 1   live Rerun decimation [10]
       deadline_s: float > 0         a node silent this long aborts the run [10]
+      bag_compression: lz4 | zstd | none  MCAP chunk compression [lz4] (zstd: smaller bags, slower logger)
 """
 from __future__ import annotations
 
@@ -155,6 +156,7 @@ SECTION_SPECS: dict[str, dict[str, Field]] = {
         "clock_every_steps": _num("an integer >= 1", lambda v: v >= 1, 10, integer=True),
         "rerun_every_steps": _num("an integer >= 1", lambda v: v >= 1, 10, integer=True),
         "deadline_s": _num(f"{POS} (s)", lambda v: v > 0, 10.0),
+        "bag_compression": Field((str,), "one of lz4, zstd, none", lambda v: v in ("lz4", "zstd", "none"), "lz4"),
     },
 }
 

@@ -3,7 +3,7 @@
 What rosbag2 (Jazzy, metadata version 9) and the ``rosbags`` reader need, and what this writes:
 - MCAP header profile ``ros2``; per type a schema with encoding ``ros2msg`` holding the full .msg text with
   every dependency appended after a line of 80 '=' and ``MSG: pkg/Name``; channels with message encoding
-  ``cdr``; zstd-compressed chunks; ``log_time`` = ``publish_time`` = the message's sim-time stamp [ns].
+  ``cdr``; chunks compressed with lz4 (default), zstd or not at all; ``log_time`` = ``publish_time`` = the message's sim-time stamp [ns].
 - ``metadata.yaml`` with the counts per topic. The channel metadata ``offered_qos_profiles`` and the one in
   metadata.yaml are the same text: a mismatch makes ``rosbags`` return no messages, silently.
 Messages are written as the raw CDR bytes received (no re-serialisation).
@@ -20,6 +20,11 @@ from mcap.writer import CompressionType, Writer
 PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16", "int32", "uint32",
               "int64", "uint64", "string", "wstring"}
 SEPARATOR = "=" * 80
+
+
+# chunk compression: lz4 compresses our float-heavy CDR 1.5:1 at about a quarter of zstd's (level 3) cost per
+# step, zstd 1.9:1 (measured on a paper-new bag: 29 against 112 us of compression per 0.1 ms step)
+COMPRESSION = {"lz4": CompressionType.LZ4, "zstd": CompressionType.ZSTD, "none": CompressionType.NONE}
 
 
 class BagExistsError(FileExistsError):
@@ -90,14 +95,17 @@ QOS_TEXT = _dump(QOS_PROFILES).strip()
 class Rosbag2Writer:
     """Writes one rosbag2 directory. ``topics``: {topic: 'pkg/msg/Name'}. Refuses a directory holding a bag."""
 
-    def __init__(self, directory: str | Path, topics: dict[str, str], chunk_size: int = 4 * 1024 * 1024):
+    def __init__(self, directory: str | Path, topics: dict[str, str], chunk_size: int = 4 * 1024 * 1024,
+                 compression: str = "lz4"):
+        if compression not in COMPRESSION:
+            raise ValueError(f"bag compression {compression!r}: expected one of {', '.join(COMPRESSION)}")
         self.dir = Path(directory)
         if (self.dir / "metadata.yaml").exists() or any(self.dir.glob("*.mcap")):
             raise BagExistsError(f"{self.dir}: holds a bag already; bags are never overwritten (choose another --out)")
         self.dir.mkdir(parents=True, exist_ok=True)
         self.mcap_path = self.dir / f"{self.dir.name}_0.mcap"
         self._file = open(self.mcap_path, "wb")
-        self._w = Writer(self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD)
+        self._w = Writer(self._file, chunk_size=chunk_size, compression=COMPRESSION[compression])
         self._w.start(profile="ros2", library="ttb")
         self.topics = dict(topics)
         self.counts = {t: 0 for t in topics}

@@ -97,7 +97,7 @@ def build_node(role: str, model, dt_ns: int, out_dir: Path, rerun_mode: str, rer
     if role == CONTACT:
         return ContactNode(model.contact, dt_ns, context=context)
     if role == LOGGER:
-        bag = Rosbag2Writer(out_dir, LoggerNode.bag_topics())
+        bag = Rosbag2Writer(out_dir, LoggerNode.bag_topics(), compression=log["bag_compression"])
         rerun = make_rerun(rerun_mode, rerun_target, out_dir, model.scenario.name)
         return LoggerNode(dt_ns, bag, rerun, log["clock_every_steps"], log["rerun_every_steps"], context=context)
     if role == CLOCK:
