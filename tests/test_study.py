@@ -241,6 +241,24 @@ def test_report_has_the_published_numbers_the_differences_substitutions_and_limi
     assert "## Reference limits" in md and "GB/T 5599-2019" in md and "TB 10621" in md and "EN 1990" in md
     assert "15 + P0/3" in md and "10 + P0/3" in md and "**EXCEEDED**" in md          # H ratio TB 1.2 > 1
     assert "## The paper's trends" in md and ("**met**" in md or "**not met**" in md)
+    assert "quasi-static passage" not in md                   # no passage section without its numbers
+
+
+def test_report_states_the_span_line_and_the_train_notch():
+    from ttb_nodes.study import write_report
+
+    qs = dict(speed_ms=97.2222, span_line_hz=0.5425, train_notch_hz=0.4920, v_over_span_hz=0.5401,
+              v_over_train_hz=0.4861, span_m=180.0, train_length_m=200.0, n_axles=32, axle_loads_kn=(130.0, 137.0),
+              train_notch_rel=4e-8, peaks=[dict(f_hz=0.3047, rel=1.0), dict(f_hz=0.6762, rel=0.727)],
+              recorded_vertical_peaks_hz=[0.30, 0.72, 1.10])
+    summaries = {"paper-new": dict(fake_summary(1.1), quasi_static_passage=qs), "paper-worn-192k": fake_summary(1.0)}
+    sources = {"paper-new": {"bag": "B/n", "scenario_file": "B/n/scenario.yaml", "wear_km": 0.0},
+               "paper-worn-192k": {"bag": "B/w", "scenario_file": "B/w/scenario.yaml", "wear_km": 192000.0}}
+    md = write_report(summaries, sources, [], None, "abc123", "ttb study paper", scenarios=tuple(summaries))
+    sec = md.split("### The v / 180 m line and the quasi-static passage spectrum")[1].split("\n## ")[0]
+    assert "| 0.5425 | v/180 m = 0.5401 | +0.4 % |" in sec               # (0.5425 / 0.5401 - 1) = +0.44 %
+    assert "| 0.4920 | v/(200 m train) = 0.4861 | +1.2 % |" in sec
+    assert "0.305 (1.00), 0.676 (0.73)" in sec and "0.30, 0.72, 1.10 Hz" in sec
 
 
 # ------------------------------------------------------------------------------------------ the command
@@ -310,9 +328,13 @@ def test_the_study_end_to_end_on_two_shortened_runs(tmp_path, domain_id):
         assert s["wheel_rail_vertical_force_max_kn"] > 30.0 and math.isfinite(s["wheel_rail_lateral_force_max_kn"])
         assert s["derailment_coefficient_max"] is not None
     pngs = sorted(p.name for p in (out / "figures").glob("*.png"))
-    assert len(pngs) == 11 and "bridge_acceleration_psd.png" in pngs
+    assert len(pngs) == 12 and "bridge_acceleration_psd.png" in pngs and "bridge_passage_spectrum.png" in pngs
     md = (out / "report.md").read_text()
     assert "Shortened runs" in md and str(out / "bags" / "paper-new") in md
+    qs = summary["paper-new"]["quasi_static_passage"]            # the bridge's span line, the train's notch
+    v = 350 / 3.6
+    assert abs(qs["span_line_hz"] / (v / 180) - 1) < 0.15 and abs(qs["train_notch_hz"] / (v / 200) - 1) < 0.03
+    assert "### The v / 180 m line and the quasi-static passage spectrum" in md and f"{qs['span_line_hz']:.4f}" in md
 
 
 def test_no_trend_is_drawn_from_a_numerically_zero_bridge_response():

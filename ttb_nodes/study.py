@@ -200,6 +200,9 @@ def read_run_info(bag: Path) -> dict | None:
         return None
 
 
+PASSAGE_FMAX_HZ = 1.5        # the recorded vertical PSD peaks listed beside the quasi-static passage lines
+
+
 def analyse_bag(scenario: str, bag: str | Path) -> dict:
     """Summary and figure series of one bag: {scenario, summary, series, source}."""
     from ttb_core.analysis.study import frozen, study_series, study_summary
@@ -224,6 +227,19 @@ def analyse_bag(scenario: str, bag: str | Path) -> dict:
     if why:
         summary["notes"].append(why)
     series = study_series(rec, summary, sc.dt)
+    if (sc.section("track_bridge").get("bridge") or {}).get("kind") == "paper":
+        from ttb_core.analysis.passage import paper_passage_lines
+
+        from ttb_core.analysis.study import psd_peaks
+
+        qs = paper_passage_lines(sc, curves=True)
+        for k, v in qs.pop("curves").items():
+            series[f"passage_{k}"] = v
+        if series.get("psd_vertical") is not None and series["psd_vertical"].size:
+            every = psd_peaks(series["psd_vertical_f_hz"], series["psd_vertical"], summary.get("psd_resolution_hz"),
+                              band_hz=(0.0, PASSAGE_FMAX_HZ))[1]
+            qs["recorded_vertical_peaks_hz"] = [pk["f_hz"] for pk in every]
+        summary["quasi_static_passage"] = qs
     shipped = REPO / "ttb_core" / "data" / "scenarios" / f"{sc.name}.yaml"
     source = {
         "bag": str(bag), "scenario_file": str(bag / "scenario.yaml"),
@@ -349,6 +365,45 @@ def study_paper(out: str | Path = DEFAULT_OUT, jobs: int | None = None, duration
         echo(f"ttb study: FAILED {f['scenario']} ({f['stage']}, exit code {f['exit_code']})"
              + (f", log {f['log']}" if f["log"] else ""))
     return 1 if failures else 0
+
+
+def _passage_section(w, summary: dict | None) -> None:
+    """Why v / 180 m is (not) a line of our spectra: the quasi-static passage spectrum's factors."""
+    qs = (summary or {}).get("quasi_static_passage")
+    if not qs:
+        return
+    w("### The v / 180 m line and the quasi-static passage spectrum\n")
+    v = qs["speed_ms"]
+    span, notch = qs["span_line_hz"], qs["train_notch_hz"]
+    f180, ftrain = qs["v_over_span_hz"], qs["v_over_train_hz"]
+    w("Constant axle loads crossing the bridge at v give a main-span mid acceleration whose spectrum factorises "
+      "(`ttb_core/analysis/passage.py`, docs/study.md): A_qs(f) = (2 pi f)^2 |I_hat(f)| |S(f)|, with I_hat the "
+      "transform of the main-span mid deflection influence line (static solve of our bridge FE model) at speed v "
+      "and S the train's axle-load pattern (the scenario's static axle loads).\n")
+    w("| line | ours [Hz] | reference [Hz] | difference |")
+    w("|---|---|---|---|")
+    w(f"| span line: maximum of (2 pi f)^2 \\|I_hat\\| (first lobe) | {span:.4f} | v/{qs['span_m']:g} m = {f180:.4f} | "
+      f"{_pct(100 * (span / f180 - 1))} |")
+    w(f"| train notch: first zero of \\|S\\| | {notch:.4f} | v/({qs['train_length_m']:g} m train) = {ftrain:.4f} | "
+      f"{_pct(100 * (notch / ftrain - 1))} |")
+    w("")
+    pk = ", ".join(f"{p['f_hz']:.3f} ({p['rel']:.2f})" for p in qs["peaks"])
+    rec = qs.get("recorded_vertical_peaks_hz")
+    w(f"- The bridge carries the line: the span line of our influence line lies at {span:.3f} Hz, "
+      f"{_pct(100 * (span / f180 - 1))} from v/{qs['span_m']:g} m.")
+    w(f"- The train cancels it: {qs['n_axles']} axles of {qs['axle_loads_kn'][0]:.0f}-{qs['axle_loads_kn'][1]:.0f} kN "
+      f"over {qs['train_length_m']:g} m have their first spectral zero at {notch:.3f} Hz (|S| there "
+      f"{qs['train_notch_rel']:.1e} of its maximum), {abs(span - notch):.3f} Hz below the span line.")
+    w(f"- The quasi-static passage spectrum A_qs peaks at (frequency Hz, size relative to the largest) {pk}.")
+    if rec is not None:
+        w(f"- Our recorded vertical PSD (new wheels) has its peaks below {PASSAGE_FMAX_HZ:g} Hz at "
+          + ", ".join(f"{f:.2f}" for f in rec) + " Hz: the quasi-static lobes, with the first vertical bridge "
+          "modes (near 1.1 Hz) on top.")
+    w(f"- The paper's train has the same 8 cars of 25 m at the same speed ({3.6 * v:.0f} km/h), so its quasi-static "
+      "spectrum has the same notch. Its 0.53 Hz peak therefore more likely comes from a mode of its bridge or from "
+      "its spectral estimator; the paper gives neither its modes nor its estimator, so this cannot be decided "
+      "from its text.")
+    w("")
 
 
 def _json_default(o):
@@ -533,6 +588,7 @@ def write_report(summaries: dict, sources: dict, failures: list[dict], static: d
                              (f" ({near:.2f})" if near is not None else ""))
         w(f"| {ln['line']} | {ln['f_hz']:.3f} | " + " | ".join(cells) + " |")
     w("")
+    _passage_section(w, sn or sw)
     # trends
     w("## The paper's trends\n")
     w(f"New (`{new}`) against worn (`{worn}`).\n")

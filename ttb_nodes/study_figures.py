@@ -95,6 +95,8 @@ def make_figures(results: dict, directory: Path, commit: str) -> list[Path]:
     out.append(_bridge_time(plt, directory, pair, commit, note, "side", "displacement"))
     out.append(_bridge_time(plt, directory, pair, commit, note, "main", "acceleration"))
     out.append(_psd(plt, directory, pair, commit, note))
+    if "passage_f_hz" in pair[0]["series"]:
+        out.append(_passage(plt, directory, pair, commit, note))
     ordered = sorted(results.values(), key=lambda r: r["source"]["wear_km"])
     out.append(_vs_mileage(plt, directory, ordered, commit, "forces"))
     out.append(_vs_mileage(plt, directory, ordered, commit, "bridge"))
@@ -225,6 +227,39 @@ def _psd(plt, d, pair, commit, note) -> Path:
                  "Bridge acceleration PSD, new vs worn wheels")
     _caption(fig, pair, commit, note)
     return _save(fig, d / "bridge_acceleration_psd.png", plt)
+
+
+def _passage(plt, d, pair, commit, note) -> Path:
+    """The quasi-static passage spectrum's factors (top) against the recorded vertical PSD below 3 Hz (bottom)."""
+    fig, axes = plt.subplots(2, 1, figsize=(11, 8), sharex=True)
+    s, qs = pair[0]["series"], pair[0]["summary"]["quasi_static_passage"]
+    f = s["passage_f_hz"]
+    for y, lab, c in ((s["passage_span"], "(2πf)² |Î(f)|: one axle over the influence line", "tab:green"),
+                      (s["passage_pattern"], "|S(f)|: the train's axle-load pattern", "0.45"),
+                      (s["passage_product"], "A_qs(f) = (2πf)² |Î| |S|: the quasi-static passage", "tab:blue")):
+        axes[0].plot(f, y / y.max(), color=c, lw=1.1, label=lab)
+    axes[0].set(ylabel="normalised magnitude [-]", ylim=(0, 1.08),
+                title=f"quasi-static passage of main-span mid (influence line of the bridge FE model, static axle "
+                      f"loads, v = {qs['speed_ms']:.2f} m/s)")
+    for c, r in zip(COLORS, pair):
+        sr = r["series"]
+        if sr.get("psd_vertical") is None or sr["psd_vertical"].size == 0:
+            continue
+        sel = sr["psd_vertical_f_hz"] <= f[-1]
+        axes[1].plot(sr["psd_vertical_f_hz"][sel], sr["psd_vertical"][sel], lw=0.9, color=c, label=_label(r))
+    axes[1].set(xlabel="frequency f [Hz]", ylabel="vertical acceleration PSD [(m/s²)²/Hz]",
+                title="recorded main-span mid vertical acceleration PSD (as in bridge_acceleration_psd.png)")
+    for a in axes:
+        a.axvline(qs["v_over_span_hz"], color="tab:green", ls=":", lw=1.0, label=f"v/{qs['span_m']:g} m")
+        a.axvline(qs["train_notch_hz"], color="tab:red", ls="--", lw=0.8, label="train notch (first zero of |S|)")
+        a.axvline(0.53, color="tab:purple", ls="-", lw=0.6, alpha=0.7, label="paper's peak 0.53 Hz")
+        a.grid(alpha=0.3)
+        a.legend(fontsize=7.5, loc="upper right")
+        a.set_xlim(0, f[-1])
+    _title(fig, f"Why v/{qs['span_m']:g} m is no line of the bridge spectrum: the span line at "
+                f"{qs['span_line_hz']:.3f} Hz meets the train's notch at {qs['train_notch_hz']:.3f} Hz")
+    _caption(fig, pair, commit, note)
+    return _save(fig, d / "bridge_passage_spectrum.png", plt)
 
 
 def _vs_mileage(plt, d, ordered, commit, what) -> Path:
