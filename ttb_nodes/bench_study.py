@@ -1,7 +1,8 @@
 """``ttb bench study``: wall time of a paper scenario through the node set, against the monolithic runner in the
 same run, with the time split per node.
 
-Both runs build the same model and run the same steps. The node set runs in one process (the default layout of
+Both runs build the same model and run the same steps; ``--pairs N`` runs them N times in turn and takes the
+ratio pair by pair (this 2-core machine's speed drifts by 10-20 % between runs). The node set runs in one process (the default layout of
 ``ttb run``) with the bag written and no Rerun stream. The monolithic runner times every subsystem call, so its
 physics split can be compared with the node set's (``run.json``: each node's callback time, physics and io).
 The node set's overhead is its wall time minus the monolithic runner's.
@@ -59,43 +60,72 @@ def monolithic_timed(scenario, duration_s=None) -> dict:
     return dict(steps=model.n_steps, wall_s=wall, build_s=build_s, physics_s=busy)
 
 
-def bench_study(scenario_ref: str = "paper-new", duration_s: float | None = None, domain_id: int | None = None,
-                out=print, keep: str | None = None) -> dict:
-    """Node set (one process, bag written) then the monolithic runner, on the same scenario and steps."""
-    sc = load_scenario(scenario_ref)
+def _node_set_timed(sc, duration_s, domain_id, keep: str | None) -> dict:
+    """One node-set run (one process, bag written, no Rerun): wall time, run.json, bag size."""
     tmp = Path(tempfile.mkdtemp(prefix="ttb-bench-study-"))
     try:
         run_dir = Path(keep) if keep else tmp / "run"
         t0 = time.perf_counter()
         r = run_node_set(sc, out=run_dir, processes="one", rerun="none", duration_s=duration_s, domain_id=domain_id)
-        total_ns = time.perf_counter() - t0
+        total = time.perf_counter() - t0
         if not r.ok:
             raise RuntimeError(f"bench study: the node-set run aborted: {r.aborted}")
         doc = json.loads((r.out_dir / "run.json").read_text())
         bag_mb = sum(f.stat().st_size for f in r.out_dir.glob("*.mcap")) / 1e6
-        mono = monolithic_timed(sc, duration_s)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    n, dt = r.steps_done, sc.dt
-    ns_wall, mono_wall = r.wall_s, mono["wall_s"]
-    busy = doc["node_busy_s"]
+    return dict(wall_s=r.wall_s, total_s=total, steps=r.steps_done, busy=doc["node_busy_s"], bag_mb=bag_mb)
+
+
+def bench_study(scenario_ref: str = "paper-new", duration_s: float | None = None, domain_id: int | None = None,
+                out=print, keep: str | None = None, pairs: int = 1) -> dict:
+    """Node set (one process, bag written) then the monolithic runner, on the same scenario and steps; ``pairs``
+    times in turn (node set, monolithic, node set, ...), the ratio taken pair by pair so that it holds when the
+    machine's speed drifts. The time split is the sum over the pairs."""
+    import statistics
+
+    if int(pairs) < 1:
+        raise ValueError(f"pairs = {pairs!r}: expected an integer >= 1")
+    sc = load_scenario(scenario_ref)
+    runs = []
+    for i in range(int(pairs)):
+        ns = _node_set_timed(sc, duration_s, domain_id, keep if i == 0 else None)
+        mono = monolithic_timed(sc, duration_s)
+        runs.append((ns, mono))
+    n, dt = runs[0][0]["steps"], sc.dt
     us = lambda s: 1e6 * s / n  # noqa: E731
     out(f"ttb bench study: scenario {sc.name}, {n} steps of {dt:g} s (sim {n * dt:.3f} s), one process, bag "
-        f"{bag_mb:.0f} MB")
+        f"{runs[0][0]['bag_mb']:.0f} MB" + (f", {len(runs)} pairs in turn" if len(runs) > 1 else ""))
     out(f"{'runner':34s} {'wall s':>9s} {'steps/s':>9s} {'us/step':>9s} {'vs monolithic':>14s}")
-    out(f"{'monolithic (no ROS, no bag)':34s} {mono_wall:9.1f} {n / mono_wall:9.0f} {us(mono_wall):9.0f} {1.0:14.2f}")
-    out(f"{'node set, one process':34s} {ns_wall:9.1f} {n / ns_wall:9.0f} {us(ns_wall):9.0f} "
-        f"{ns_wall / mono_wall:14.2f}")
-    out(f"  (node set including model build and start-up: {total_ns:.1f} s; monolithic model build {mono['build_s']:.1f} s)")
-    out(f"{'time per step, us':34s} {'physics':>9s} {'io':>9s} {'monolithic':>11s}")
+    for i, (ns, mono) in enumerate(runs):
+        tag = f" (pair {i + 1})" if len(runs) > 1 else ""
+        out(f"{'monolithic (no ROS, no bag)' + tag:34s} {mono['wall_s']:9.1f} {n / mono['wall_s']:9.0f} "
+            f"{us(mono['wall_s']):9.0f} {1.0:14.2f}")
+        out(f"{'node set, one process' + tag:34s} {ns['wall_s']:9.1f} {n / ns['wall_s']:9.0f} {us(ns['wall_s']):9.0f} "
+            f"{ns['wall_s'] / mono['wall_s']:14.2f}")
+    ratios = [ns["wall_s"] / mono["wall_s"] for ns, mono in runs]
+    if len(runs) > 1:
+        out(f"  node set / monolithic pair by pair: median {statistics.median(ratios):.3f}, min {min(ratios):.3f}, "
+            f"max {max(ratios):.3f}")
+    out(f"  (node set including model build and start-up: {runs[0][0]['total_s']:.1f} s; monolithic model build "
+        f"{runs[0][1]['build_s']:.1f} s)")
+    m = len(runs)
+    busy = {node: {k: sum(ns["busy"].get(node, {}).get(k, 0.0) for ns, _ in runs) / m for k in ("physics", "io")}
+            for node in ("vehicle", "track_bridge", "contact", "logger")}
+    mono_physics = {node: sum(mono["physics_s"].get(node, 0.0) for _, mono in runs) / m
+                    for node in ("vehicle", "track_bridge", "contact")}
+    ns_wall = sum(ns["wall_s"] for ns, _ in runs) / m
+    out(f"{'time per step, us' + (' (mean of pairs)' if m > 1 else ''):34s} {'physics':>9s} {'io':>9s} {'monolithic':>11s}")
     for node in ("vehicle", "track_bridge", "contact", "logger"):
-        b = busy.get(node, {"physics": 0.0, "io": 0.0})
-        m = mono["physics_s"].get(node)
-        out(f"  {node:32s} {us(b['physics']):9.0f} {us(b['io']):9.0f} {'' if m is None else f'{us(m):11.0f}'}")
+        b = busy[node]
+        mp = mono_physics.get(node)
+        out(f"  {node:32s} {us(b['physics']):9.0f} {us(b['io']):9.0f} {'' if mp is None else f'{us(mp):11.0f}'}")
     booked = sum(b["physics"] + b["io"] for b in busy.values())
     out(f"  {'middleware, executor, clock (rest)':32s} {us(ns_wall - booked):9.0f}")
-    return dict(scenario=sc.name, steps=n, node_set_wall_s=ns_wall, monolithic_wall_s=mono_wall,
-                ratio=ns_wall / mono_wall, node_busy_s=busy, monolithic_physics_s=mono["physics_s"], bag_mb=bag_mb)
+    ns0, mono0 = runs[0]
+    return dict(scenario=sc.name, steps=n, node_set_wall_s=ns0["wall_s"], monolithic_wall_s=mono0["wall_s"],
+                ratio=ratios[0], ratios=ratios, node_busy_s=busy, monolithic_physics_s=mono_physics,
+                bag_mb=ns0["bag_mb"])
 
 
 def bench_convergence(scenario_ref: str = "paper-new", duration_s: float = 0.6, halvings: int = 2,

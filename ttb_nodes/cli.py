@@ -121,7 +121,7 @@ def _bench_track_bridge(a) -> None:
 def _bench_study(a) -> None:
     from .bench_study import bench_study
 
-    bench_study(a.scenario or "paper-new", duration_s=a.duration, domain_id=a.domain_id)
+    bench_study(a.scenario or "paper-new", duration_s=a.duration, domain_id=a.domain_id, pairs=a.pairs)
 
 
 def _bench_convergence(a) -> None:
@@ -202,6 +202,8 @@ def parser() -> argparse.ArgumentParser:
                    help="sim time per run (lockstep: 0.5 s; study: the whole scenario)")
     b.add_argument("--domain-id", type=int, default=None, help="ROS domain of the node-set run (study)")
     b.add_argument("--repeats", type=int, default=3)
+    b.add_argument("--pairs", type=int, default=1, help="study: node set and monolithic N times in turn, ratio pair "
+                                                        "by pair")
     b.set_defaults(fn=_bench)
     s = sub.add_parser("scenario", help="list, show or check scenarios")
     s.add_argument("action", choices=("list", "show", "check"))
