@@ -39,6 +39,47 @@ def test_each_compression_reads_back_the_same_messages(tmp_path, compression, ch
     assert steps == list(range(300))
 
 
+@pytest.mark.parametrize("compression", ["lz4", "zstd", "none"])
+def test_the_mcap_summary_indexes_and_crcs_agree_with_the_messages(tmp_path, compression):
+    """Statistics, chunk indexes, message indexes and CRCs as the mcap reader sees them, with its CRC checks on;
+    the streaming reader (data section only, no summary) reads the same messages in the same order."""
+    from mcap.reader import NonSeekingReader, SeekingReader
+
+    write_bag(tmp_path / "b", compression)
+    path = mcap_file(tmp_path / "b")
+    with open(path, "rb") as fh:
+        reader = SeekingReader(fh, validate_crcs=True)
+        summary = reader.get_summary()
+        st = summary.statistics
+        assert st.message_count == 600 and st.channel_count == 2 and st.schema_count == 2
+        assert st.message_start_time == 0 and st.message_end_time == 299 * DT_NS
+        assert sorted(st.channel_message_counts.values()) == [300, 300]
+        assert st.chunk_count == len(summary.chunk_indexes) > 1
+        indexed = [(c.topic, m.log_time) for _, c, m in reader.iter_messages(log_time_order=True)]
+    with open(path, "rb") as fh:
+        streamed = [(c.topic, m.log_time) for _, c, m in NonSeekingReader(fh, validate_crcs=True).iter_messages()]
+    expected = [(t, k * DT_NS) for k in range(300) for t in (T_STEP, T_FORCES)]
+    assert streamed == expected                                   # the order written
+    assert sorted(indexed, key=lambda x: x[1]) == sorted(expected, key=lambda x: x[1]) and len(indexed) == 600
+    for ci in summary.chunk_indexes:                             # each chunk's time range covers its messages
+        assert ci.message_start_time <= ci.message_end_time and ci.compression == {"none": ""}.get(compression,
+                                                                                                    compression)
+
+
+def test_a_flipped_byte_in_a_chunk_fails_the_crc_check(tmp_path):
+    from mcap.reader import NonSeekingReader, SeekingReader
+
+    write_bag(tmp_path / "b", "none")
+    path = mcap_file(tmp_path / "b")
+    with open(path, "rb") as fh:
+        ci = SeekingReader(fh).get_summary().chunk_indexes[0]
+    data = bytearray(path.read_bytes())
+    data[ci.chunk_start_offset + ci.chunk_length // 2] ^= 0xFF      # a byte in the middle of the first chunk
+    path.write_bytes(bytes(data))
+    with open(path, "rb") as fh, pytest.raises(Exception, match="(?i)crc"):
+        list(NonSeekingReader(fh, validate_crcs=True).iter_messages())
+
+
 def test_an_unknown_compression_is_refused_before_anything_is_written(tmp_path):
     with pytest.raises(ValueError, match="bag compression 'gzip': expected one of lz4, zstd, none"):
         Rosbag2Writer(tmp_path / "b", {T_STEP: "ttb_msgs/msg/Step"}, compression="gzip")
