@@ -231,3 +231,14 @@ def test_a_node_that_raises_ends_the_run_with_the_error_and_run_json_records_it(
     doc = json.loads((tmp_path / "raised" / "run.json").read_text())
     assert doc["steps_done"] == 20 and "FloatingPointError" in doc["aborted"]
     assert read_recording(tmp_path / "raised").arrays()["/ttb/contact_forces"]["step"].tolist() == list(range(20))
+
+
+def test_the_run_summary_reads_only_the_topics_its_peaks_come_from(one_process_run):
+    """`ttb run` prints peaks read from forces, monitors and events only: the same table as from the whole bag."""
+    from ttb_core.analysis.summary import peak_table
+    from ttb_core.cosim.runner import T_FORCES, T_TRACK_MONITOR, T_VEHICLE_MONITOR
+
+    _, r = one_process_run
+    full = peak_table(read_recording(r.out_dir))
+    part = peak_table(read_recording(r.out_dir, topics=[T_FORCES, T_TRACK_MONITOR, T_VEHICLE_MONITOR, T_EVENTS]))
+    assert part == full and full["wheel_load_max_n"] > 0

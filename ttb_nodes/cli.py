@@ -38,7 +38,11 @@ def _run(a) -> int:
     if r.rrd_path:
         print(f"rerun        {r.rrd_path}  (view: ttb replay {r.out_dir}, or rerun {r.rrd_path})")
     print("peaks:")
-    for line in format_peaks(peak_table(read_recording(r.out_dir))):
+    from ttb_core.cosim.runner import T_EVENTS, T_FORCES, T_TRACK_MONITOR, T_VEHICLE_MONITOR
+
+    # only the topics the peaks come from: decoding the states and patches too took half of the read
+    topics = [T_FORCES, T_TRACK_MONITOR, T_VEHICLE_MONITOR, T_EVENTS]
+    for line in format_peaks(peak_table(read_recording(r.out_dir, topics=topics))):
         print(line)
     if not r.ok:
         print(f"ttb run: ABORTED: {r.aborted}", file=sys.stderr)
