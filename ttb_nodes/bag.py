@@ -3,7 +3,8 @@
 What rosbag2 (Jazzy, metadata version 9) and the ``rosbags`` reader need, and what this writes:
 - MCAP header profile ``ros2``; per type a schema with encoding ``ros2msg`` holding the full .msg text with
   every dependency appended after a line of 80 '=' and ``MSG: pkg/Name``; channels with message encoding
-  ``cdr``; chunks compressed with lz4 (default), zstd or not at all; ``log_time`` = ``publish_time`` = the message's sim-time stamp [ns].
+  ``cdr``; chunks compressed with lz4 (default), zstd or not at all; ``log_time`` = ``publish_time`` = the
+  message's sim-time stamp [ns].
 - ``metadata.yaml`` with the counts per topic. The channel metadata ``offered_qos_profiles`` and the one in
   metadata.yaml are the same text: a mismatch makes ``rosbags`` return no messages, silently.
 Messages are written as the raw CDR bytes received (no re-serialisation).

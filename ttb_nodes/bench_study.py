@@ -2,8 +2,8 @@
 same run, with the time split per node.
 
 Both runs build the same model and run the same steps; ``--pairs N`` runs them N times in turn and takes the
-ratio pair by pair (this 2-core machine's speed drifts by 10-20 % between runs). The node set runs in one process (the default layout of
-``ttb run``) with the bag written and no Rerun stream. The monolithic runner times every subsystem call, so its
+ratio pair by pair (this 2-core machine's speed drifts by 10-30 % between runs). The node set runs in one
+process (the default layout of ``ttb run``) with the bag written and no Rerun stream. The monolithic runner times every subsystem call, so its
 physics split can be compared with the node set's (``run.json``: each node's callback time, physics and io).
 The node set's overhead is its wall time minus the monolithic runner's.
 """
@@ -115,7 +115,8 @@ def bench_study(scenario_ref: str = "paper-new", duration_s: float | None = None
     mono_physics = {node: sum(mono["physics_s"].get(node, 0.0) for _, mono in runs) / m
                     for node in ("vehicle", "track_bridge", "contact")}
     ns_wall = sum(ns["wall_s"] for ns, _ in runs) / m
-    out(f"{'time per step, us' + (' (mean of pairs)' if m > 1 else ''):34s} {'physics':>9s} {'io':>9s} {'monolithic':>11s}")
+    head = "time per step, us" + (" (mean of pairs)" if m > 1 else "")
+    out(f"{head:34s} {'physics':>9s} {'io':>9s} {'monolithic':>11s}")
     for node in ("vehicle", "track_bridge", "contact", "logger"):
         b = busy[node]
         mp = mono_physics.get(node)

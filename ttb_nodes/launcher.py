@@ -1,8 +1,8 @@
 """Start the node set of a scenario: all nodes in one process (default) or one process per node.
 
 One process: the five nodes share one ``rclpy.experimental.EventsExecutor`` driven in slices of
-``spin_until_future_complete`` (its ``spin()`` delivers nothing with these wheels). Per node: this process runs the clock and starts
-vehicle, track_bridge, contact and logger as child processes (``python -m ttb_nodes.launcher --node NAME``)
+``spin_until_future_complete`` (its ``spin()`` delivers nothing with these wheels). Per node: this process runs
+the clock and starts vehicle, track_bridge, contact and logger as child processes (``python -m ttb_nodes.launcher --node NAME``)
 in the same ROS domain. Either way every process gets localhost-only discovery and the run's own
 ROS_DOMAIN_ID before rclpy.init(), and the resolved scenario is saved as ``scenario.yaml`` beside the bag.
 """

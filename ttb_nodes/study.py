@@ -229,7 +229,6 @@ def analyse_bag(scenario: str, bag: str | Path) -> dict:
     series = study_series(rec, summary, sc.dt)
     if (sc.section("track_bridge").get("bridge") or {}).get("kind") == "paper":
         from ttb_core.analysis.passage import paper_passage_lines
-
         from ttb_core.analysis.study import psd_peaks
 
         qs = paper_passage_lines(sc, curves=True)
