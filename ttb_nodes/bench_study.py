@@ -60,6 +60,9 @@ def monolithic_timed(scenario, duration_s=None) -> dict:
     return dict(steps=model.n_steps, wall_s=wall, build_s=build_s, physics_s=busy)
 
 
+WARMUP_S = 0.005                 # sim time of the warm-up runs (50 steps of paper-new)
+
+
 def _node_set_timed(sc, duration_s, domain_id, keep: str | None) -> dict:
     """One node-set run (one process, bag written, no Rerun): wall time, run.json, bag size."""
     tmp = Path(tempfile.mkdtemp(prefix="ttb-bench-study-"))
@@ -81,12 +84,16 @@ def bench_study(scenario_ref: str = "paper-new", duration_s: float | None = None
                 out=print, keep: str | None = None, pairs: int = 1) -> dict:
     """Node set (one process, bag written) then the monolithic runner, on the same scenario and steps; ``pairs``
     times in turn (node set, monolithic, node set, ...), the ratio taken pair by pair so that it holds when the
-    machine's speed drifts. The time split is the sum over the pairs."""
+    machine's speed drifts. The time split is the mean over the pairs. A short warm-up of both runs first."""
     import statistics
 
     if int(pairs) < 1:
         raise ValueError(f"pairs = {pairs!r}: expected an integer >= 1")
     sc = load_scenario(scenario_ref)
+    # warm-up, not counted: both runners' code paths loaded (numba's cache, the type specialisations of read-only
+    # message arrays) before either is timed, so neither pays for the other's first steps
+    _node_set_timed(sc, WARMUP_S, domain_id, None)
+    monolithic_timed(sc, WARMUP_S)
     runs = []
     for i in range(int(pairs)):
         ns = _node_set_timed(sc, duration_s, domain_id, keep if i == 0 else None)
