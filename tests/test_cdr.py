@@ -72,3 +72,29 @@ def test_monitor_ack_and_step_encoders_match_rclpy():
             assert cdr.ack_fields(serialize_message(a)) == (step, events, node)
     s = deserialize_message(cdr.encode_step(77, 100_000, 1e-4), Step)
     assert (s.step, s.stamp.sec * 10**9 + s.stamp.nanosec, s.dt_s) == (77, 7_700_000, 1e-4)
+
+
+def test_clock_control_and_event_encoders_match_rclpy_with_zero_padding():
+    from rosgraph_msgs.msg import Clock
+    from ttb_msgs.msg import Control, Event
+
+    for ns in (0, 999_999_999, 7_626_300_000):
+        c = deserialize_message(cdr.encode_clock(ns), Clock)
+        assert c.clock.sec * 10**9 + c.clock.nanosec == ns
+        assert len(cdr.encode_clock(ns)) == len(serialize_message(c))
+    for step, command, reason in ((600, Control.DONE, ""), (50, Control.ABORT, "step 50: node 'contact' is silent"),
+                                  (3, Control.ABORT, "é ünïcode")):
+        data = cdr.encode_control(step, 100_000, command, reason)
+        m = deserialize_message(data, Control)
+        assert (m.step, m.stamp.sec * 10**9 + m.stamp.nanosec, m.command, m.reason) == \
+            (step, step * 100_000, command, reason)
+        assert len(data) == len(serialize_message(m))
+        assert data[21:24] == b"\x00\x00\x00"                   # the padding after `command` is zeros
+    for src, code, index, text in (("contact", "loss_of_contact", 5, "wheel 5 lost contact"), ("c", "", -1, ""),
+                                   ("contact", "flange_climb", 63, "Y/Q = 0.912 > Nadal limit 0.801")):
+        e = core.Event(17, 17e-4, core.Event.WARNING, src, code, index, text)
+        data = cdr.encode_event(e, 100_000)
+        m = deserialize_message(data, Event)
+        assert (m.step, m.severity, m.source, m.code, m.index, m.text) == (17, e.severity, src, code, index, text)
+        assert m.stamp.sec * 10**9 + m.stamp.nanosec == 17 * 100_000
+        assert len(data) == len(serialize_message(convert.event_to_msg(e, 100_000)))

@@ -137,3 +137,36 @@ def encode_step(step: int, dt_ns: int, dt_s: float) -> bytes:
     """ttb_msgs/Step."""
     ns = step * dt_ns
     return HEADER + _STEP_MSG.pack(step, ns // 1_000_000_000, ns % 1_000_000_000, dt_s)
+
+
+_CLOCK_MSG = struct.Struct("<iI")
+
+
+def encode_clock(ns: int) -> bytes:
+    """rosgraph_msgs/Clock of a sim time in ns."""
+    return HEADER + _CLOCK_MSG.pack(ns // 1_000_000_000, ns % 1_000_000_000)
+
+
+def encode_control(step: int, dt_ns: int, command: int, reason: str) -> bytes:
+    """ttb_msgs/Control: step, stamp, command (uint8), reason (zero padding, unlike rclpy's serialiser)."""
+    ns = step * dt_ns
+    text, _ = _string(reason, 17)
+    return HEADER + _PREFIX.pack(step, ns // 1_000_000_000, ns % 1_000_000_000) + bytes((command,)) + text
+
+
+_I32 = struct.Struct("<i")
+
+
+def encode_event(e: core.Event, dt_ns: int) -> bytes:
+    """ttb_msgs/Event: step, stamp, severity (uint8), source, code, index (int32), text."""
+    ns = e.step * dt_ns
+    parts = [HEADER, _PREFIX.pack(e.step, ns // 1_000_000_000, ns % 1_000_000_000), bytes((e.severity,))]
+    off = 17
+    for s in (e.source, e.code):
+        b, off = _string(s, off)
+        parts.append(b)
+    pad = -off % 4
+    parts += [_ZEROS[:pad], _I32.pack(e.index)]
+    b, _ = _string(e.text, off + pad + 4)
+    parts.append(b)
+    return b"".join(parts)

@@ -13,8 +13,6 @@ import struct
 import time
 from functools import partial
 
-from rosgraph_msgs.msg import Clock
-
 from ttb_core.cosim.runner import T_ACK, T_CLOCK, T_CONTROL, T_STEP
 from ttb_msgs.msg import Control
 
@@ -53,9 +51,8 @@ class ClockNode(LockstepNode):
     # lock-step -----------------------------------------------------------------------------------
     def _publish_step(self) -> None:
         self.t_last = time.monotonic()
-        st = convert.stamp(self.step, self.dt_ns)
         if self.step % self.clock_every == 0:
-            self.clock_pub.publish(Clock(clock=st))
+            self.clock_pub.publish(cdr.encode_clock(self.step * self.dt_ns))
         self.step_pub.publish(cdr.encode_step(self.step, self.dt_ns, self.dt))
 
     def on_ack(self, data: bytes) -> None:
@@ -123,6 +120,6 @@ class ClockNode(LockstepNode):
 
     def _finish(self, command: int, reason: str) -> None:
         self.t_end = time.monotonic()
-        msg = Control(step=self.step, stamp=convert.stamp(self.step, self.dt_ns), command=command, reason=reason)
-        self.finished = msg
-        self.control_pub.publish(msg)
+        self.finished = Control(step=self.step, stamp=convert.stamp(self.step, self.dt_ns), command=command,
+                                reason=reason)
+        self.control_pub.publish(cdr.encode_control(self.step, self.dt_ns, command, reason))

@@ -14,7 +14,7 @@ from ttb_core.cosim.interface import StepError
 from ttb_core.cosim.interface import WheelsetStates as CoreWheelsets
 from ttb_core.cosim.runner import (T_EVENTS, T_FORCES, T_PATCHES, T_RAILS, T_STEP, T_TRACK_MONITOR,
                                    T_VEHICLE_MONITOR, T_WHEELSETS)
-from . import cdr, convert
+from . import cdr
 from .base import LockstepNode
 from .topology import CONTACT, TRACK_BRIDGE, VEHICLE
 
@@ -134,7 +134,7 @@ class ContactNode(LockstepNode):
         forces, patches, events = self.contact.solve(w, r)
         t2 = perf_counter()
         for e in events:
-            self.events_pub.publish(convert.event_to_msg(e, self.dt_ns))
+            self.events_pub.publish(cdr.encode_event(e, self.dt_ns))
         self.patches_pub.publish(cdr.encode(patches, self.dt_ns))
         self.forces_pub.publish(cdr.encode(forces, self.dt_ns))
         self.send_ack(w.step, events=len(events))
