@@ -10,6 +10,7 @@ from ttb_core.cosim.runner import T_ACK, T_CONTROL
 from ttb_msgs.msg import Control
 
 from . import cdr
+from .intra import BusPublisher, bus_of
 from .topology import ACKING_NODES, READY_STEP, TOPICS
 
 # Reliable, volatile; the lock-step keeps at most one message per topic in flight, depth is a margin.
@@ -25,6 +26,7 @@ class LockstepNode(Node):
 
     def __init__(self, dt_ns: int, node_name: str | None = None, context=None):
         super().__init__(node_name or self.role, context=context)
+        self.bus = bus_of(context)           # same-process delivery (ttb_nodes.intra), None: DDS only
         self.dt_ns = dt_ns
         self.dt = dt_ns / 1e9                # the same float as Scenario.dt
         self._pubs: dict[str, object] = {}
@@ -45,10 +47,18 @@ class LockstepNode(Node):
     # endpoints -------------------------------------------------------------------------------------
     def pub(self, topic: str):
         p = self.create_publisher(TOPICS[topic][0], topic, QOS)
+        if self.bus is not None:
+            self.bus.add_publisher(topic)
+            p = BusPublisher(p, topic, self.bus)
         self._pubs[topic] = p
         return p
 
     def sub(self, topic: str, callback, raw: bool = False):
+        """Subscribe through DDS, or on the bus only when this node has one (no DDS reader then)."""
+        if self.bus is not None:
+            self.bus.add_subscription(topic, TOPICS[topic][0], callback, raw)
+            self._subs[topic] = None
+            return None
         s = self.create_subscription(TOPICS[topic][0], topic, callback, QOS, raw=raw)
         self._subs[topic] = s
         return s
@@ -59,7 +69,8 @@ class LockstepNode(Node):
             if p.get_subscription_count() < len(TOPICS[topic][2]):
                 return False
         for topic, s in self._subs.items():
-            if s.get_publisher_count() < len(TOPICS[topic][1]):
+            n = self.bus.publisher_count(topic) if s is None else s.get_publisher_count()
+            if n < len(TOPICS[topic][1]):
                 return False
         return True
 

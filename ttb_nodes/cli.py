@@ -27,9 +27,14 @@ def _run(a) -> int:
     if mode not in ("none", "save", "spawn", "connect") or len(a.rerun) > 2 or (mode == "connect") != bool(target):
         raise UserError(f"--rerun {' '.join(a.rerun)}: expected one of none, save, spawn, or connect URL")
     scenario = load_scenario(a.scenario)
-    print(f"ttb run: scenario {scenario.name} ({scenario.source}), processes: {a.processes}", file=sys.stderr)
+    if a.delivery == "intra" and a.processes != "one":
+        raise UserError("--delivery intra: needs --processes one (the nodes of other processes are reached "
+                        "through DDS); use --delivery dds")
+    delivery = a.delivery or ("intra" if a.processes == "one" else "dds")
+    print(f"ttb run: scenario {scenario.name} ({scenario.source}), processes: {a.processes}, delivery: {delivery}",
+          file=sys.stderr)
     r = run_node_set(scenario, out=a.out, processes=a.processes, rerun=mode, rerun_target=target,
-                     duration_s=a.duration, domain_id=a.domain_id, progress=not a.quiet)
+                     duration_s=a.duration, domain_id=a.domain_id, progress=not a.quiet, delivery=delivery)
     print(f"\nsteps        {r.steps_done} of {r.n_steps} (dt = {scenario.dt:g} s, sim time {r.steps_done * scenario.dt:.4f} s)")
     print(f"wall time    {r.wall_s:.2f} s ({r.steps_done / max(r.wall_s, 1e-9):.0f} steps/s, "
           f"real-time factor {r.steps_done * scenario.dt / max(r.wall_s, 1e-9):.3f})")
@@ -125,7 +130,9 @@ def _bench_track_bridge(a) -> None:
 def _bench_study(a) -> None:
     from .bench_study import bench_study
 
-    bench_study(a.scenario or "paper-new", duration_s=a.duration, domain_id=a.domain_id, pairs=a.pairs)
+    deliveries = {"intra": ("intra",), "dds": ("dds",), "both": ("intra", "dds")}[a.delivery]
+    bench_study(a.scenario or "paper-new", duration_s=a.duration, domain_id=a.domain_id, pairs=a.pairs,
+                deliveries=deliveries)
 
 
 def _bench_convergence(a) -> None:
@@ -185,6 +192,9 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("scenario", nargs="?", default=None, help="built-in scenario name or YAML file (default: paper-new)")
     r.add_argument("--out", default=None, help="bag directory to create (default bags/<scenario>-<time>-<pid>)")
     r.add_argument("--processes", choices=("one", "per-node"), default="one")
+    r.add_argument("--delivery", choices=("intra", "dds"), default=None,
+                   help="one process: messages between its nodes on the intra-process bus (default) or through "
+                        "DDS; subscribers in other processes always get them through DDS")
     r.add_argument("--rerun", nargs="+", default=["save"], metavar="MODE",
                    help="none | save (default: .rrd beside the bag) | spawn | connect URL")
     r.add_argument("--duration", type=float, default=None, metavar="SECONDS", help="override the scenario duration")
@@ -208,6 +218,8 @@ def parser() -> argparse.ArgumentParser:
     b.add_argument("--repeats", type=int, default=3)
     b.add_argument("--pairs", type=int, default=1, help="study: node set and monolithic N times in turn, ratio pair "
                                                         "by pair")
+    b.add_argument("--delivery", choices=("intra", "dds", "both"), default="intra",
+                   help="study: the node set on the intra-process bus (default), through DDS, or both in every pair")
     b.set_defaults(fn=_bench)
     s = sub.add_parser("scenario", help="list, show or check scenarios")
     s.add_argument("action", choices=("list", "show", "check"))

@@ -1,7 +1,9 @@
 """Start the node set of a scenario: all nodes in one process (default) or one process per node.
 
 One process: the five nodes share one ``rclpy.experimental.EventsExecutor`` driven in slices of
-``spin_until_future_complete`` (its ``spin()`` delivers nothing with these wheels). Per node: this process runs
+``spin_until_future_complete`` (its ``spin()`` delivers nothing with these wheels). By default (``delivery =
+"intra"``) they hand each other their messages on an intra-process bus (``ttb_nodes.intra``) and DDS carries a
+message only to subscribers in other processes; ``delivery = "dds"`` sends everything through DDS. Per node: this process runs
 the clock and starts vehicle, track_bridge, contact and logger as child processes (``python -m ttb_nodes.launcher --node NAME``)
 in the same ROS domain. Either way every process gets localhost-only discovery and the run's own
 ROS_DOMAIN_ID before rclpy.init(), and the resolved scenario is saved as ``scenario.yaml`` beside the bag.
@@ -34,6 +36,7 @@ from ttb_core.scenario import Scenario, load_scenario  # noqa: E402
 
 from .bag import BagExistsError, Rosbag2Writer  # noqa: E402
 from .clock import ClockNode  # noqa: E402
+from .intra import attach as attach_bus  # noqa: E402
 from .logger import LoggerNode  # noqa: E402
 from .rerun_view import RerunStream  # noqa: E402
 from .subsystem_nodes import ContactNode, TrackBridgeNode, VehicleNode  # noqa: E402
@@ -41,6 +44,8 @@ from .topology import CLOCK, CONTACT, LOGGER, TRACK_BRIDGE, VEHICLE  # noqa: E40
 
 BAGS_DIR = Path("bags")
 SPIN_TIMEOUT_S = 0.05
+DRAIN_BATCH = 2000          # intra-process deliveries between two looks at DDS and the nodes' polls (~80 steps)
+DELIVERIES = ("intra", "dds")
 
 
 class RunError(RuntimeError):
@@ -56,6 +61,7 @@ class RunResult:
     wall_s: float
     processes: str
     domain_id: int
+    delivery: str = "dds"
     aborted: str | None = None
     rrd_path: Path | None = None
     children: dict[str, int] = field(default_factory=dict)
@@ -106,8 +112,12 @@ def build_node(role: str, model, dt_ns: int, out_dir: Path, rerun_mode: str, rer
     raise ValueError(f"unknown node {role!r} (expected one of {CLOCK}, {VEHICLE}, {TRACK_BRIDGE}, {CONTACT}, {LOGGER})")
 
 
-def spin_until(executor, nodes, done, timeout_s: float | None = None) -> None:
+def spin_until(executor, nodes, done, timeout_s: float | None = None, bus=None) -> None:
     """Spin in slices of SPIN_TIMEOUT_S until ``done()``, polling every node (handshakes, deadlines) between them.
+
+    With an intra-process ``bus``, its queue is drained first, DRAIN_BATCH deliveries at a time, with the DDS
+    executor spun without waiting and the nodes polled between batches; the executor waits in slices only while
+    the queue is empty (start-up, a silent node).
 
     Each slice is one ``spin_until_future_complete`` on a future that never completes: the executor runs every
     callback of the slice in its own loop, without a return to Python per message. Against a ``spin_once``
@@ -123,7 +133,11 @@ def spin_until(executor, nodes, done, timeout_s: float | None = None) -> None:
     gc.set_threshold(35_000, thresholds[1], thresholds[2])
     try:
         while not done():
-            executor.spin_until_future_complete(never, timeout_sec=SPIN_TIMEOUT_S)
+            if bus is not None and bus.queue:
+                bus.drain(DRAIN_BATCH)
+                executor.spin_until_future_complete(never, timeout_sec=0.0)
+            else:
+                executor.spin_until_future_complete(never, timeout_sec=SPIN_TIMEOUT_S)
             for n in nodes:
                 n.poll()
             if timeout_s is not None and time.monotonic() - t0 > timeout_s:
@@ -160,8 +174,12 @@ class Progress:
 
 def run_node_set(scenario: Scenario, out=None, processes: str = "one", rerun: str = "save",
                  rerun_target: str | None = None, duration_s: float | None = None, domain_id: int | None = None,
-                 progress: bool = False, factories=None, on_step=None, observers=()) -> RunResult:
+                 progress: bool = False, factories=None, on_step=None, observers=(),
+                 delivery: str | None = None) -> RunResult:
     """Run the scenario through the ROS 2 node set and record it; returns a RunResult (check ``.ok``).
+
+    ``delivery``: "intra" (the default of the one-process layout: same-process messages on the intra-process
+    bus, DDS for subscribers in other processes) or "dds" (every message through DDS; the only choice per node).
 
     ``factories``: {role: f(model, dt_ns, context) -> node} replaces a node (tests, fault injection);
     ``on_step(k, result)`` is called as each step completes; ``observers``: callables f(context) -> Node
@@ -169,6 +187,13 @@ def run_node_set(scenario: Scenario, out=None, processes: str = "one", rerun: st
     """
     if processes not in ("one", "per-node"):
         raise ValueError(f"processes = {processes!r}: expected 'one' or 'per-node'")
+    if delivery is None:
+        delivery = "intra" if processes == "one" else "dds"
+    if delivery not in DELIVERIES:
+        raise ValueError(f"delivery = {delivery!r}: expected 'intra' or 'dds'")
+    if delivery == "intra" and processes != "one":
+        raise ValueError("delivery = 'intra' needs processes = 'one' (the nodes of other processes are reached "
+                         "through DDS)")
     if rerun not in ("none", "save", "spawn", "connect"):
         raise ValueError(f"rerun = {rerun!r}: expected one of none, save, spawn, connect")
     if rerun == "connect" and not rerun_target:
@@ -184,9 +209,10 @@ def run_node_set(scenario: Scenario, out=None, processes: str = "one", rerun: st
         if on_step is not None:
             on_step(k, result)
 
-    result = RunResult(out_dir, scenario, 0, model.n_steps, 0.0, processes, domain)
+    result = RunResult(out_dir, scenario, 0, model.n_steps, 0.0, processes, domain, delivery)
     ctx = Context()
     rclpy.init(context=ctx)
+    bus = attach_bus(ctx) if delivery == "intra" else None
     executor = EventsExecutor(context=ctx)
     nodes, procs, extra = [], {}, []
     try:
@@ -202,10 +228,10 @@ def run_node_set(scenario: Scenario, out=None, processes: str = "one", rerun: st
         for n in nodes + extra:
             executor.add_node(n)
         try:
-            spin_until(executor, nodes, lambda: clock.finished is not None or _child_failed(procs))
+            spin_until(executor, nodes, lambda: clock.finished is not None or _child_failed(procs), bus=bus)
         except BaseException as e:                     # a node raised: abort cleanly, then report it
             clock._abort(f"{type(e).__name__} in a node callback: {e}")
-            spin_until(executor, nodes, lambda: False, timeout_s=0.5)
+            spin_until(executor, nodes, lambda: False, timeout_s=0.5, bus=bus)
             result.steps_done, result.aborted = clock.step, clock.abort_reason
             result.wall_s = time.monotonic() - (clock.t_start or clock.t_created)
             raise RunError(f"run aborted at step {clock.step}: {type(e).__name__}: {e}") from e
@@ -215,7 +241,7 @@ def run_node_set(scenario: Scenario, out=None, processes: str = "one", rerun: st
         # let the logger receive Control and close the bag
         logger = next((n for n in nodes if isinstance(n, LoggerNode)), None)
         if logger is not None:
-            spin_until(executor, nodes, lambda: logger.bag.closed, timeout_s=5.0)
+            spin_until(executor, nodes, lambda: logger.bag.closed, timeout_s=5.0, bus=bus)
         result.steps_done = clock.step
         result.aborted = clock.abort_reason
         result.wall_s = (clock.t_end or time.monotonic()) - (clock.t_start or clock.t_created)
@@ -253,7 +279,7 @@ def write_run_json(r: RunResult, dt: float) -> None:
     """run.json beside the bag: what ran, how far, how long, and each node's callback time (physics / io)."""
     doc = dict(scenario=r.scenario.name, scenario_file=str(r.scenario.source), steps_done=r.steps_done,
                n_steps=r.n_steps, dt_s=dt, sim_time_s=r.steps_done * dt, wall_s=r.wall_s, processes=r.processes,
-               domain_id=r.domain_id, aborted=r.aborted, node_busy_s=r.node_busy_s,
+               delivery=r.delivery, domain_id=r.domain_id, aborted=r.aborted, node_busy_s=r.node_busy_s,
                note="node_busy_s: wall time inside each node's callbacks, 'physics' in the ttb_core subsystem "
                     "calls, 'io' in message decoding/encoding/publishing and bag writing; the rest of wall_s is "
                     "the middleware, the executor and the clock node")
