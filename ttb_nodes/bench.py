@@ -158,10 +158,11 @@ def bare_lockstep(model, n_steps: int) -> float:
         rclpy.shutdown(context=ctx)
 
 
-def node_set_rate(scenario, processes: str, duration_s: float) -> tuple[float, int]:
+def node_set_rate(scenario, processes: str, duration_s: float, delivery: str | None = None) -> tuple[float, int]:
     tmp = Path(tempfile.mkdtemp(prefix="ttb-bench-"))
     try:
-        r = run_node_set(scenario, out=tmp / "run", processes=processes, rerun="none", duration_s=duration_s)
+        r = run_node_set(scenario, out=tmp / "run", processes=processes, rerun="none", duration_s=duration_s,
+                         delivery=delivery)
         if not r.ok:
             raise RuntimeError(f"bench run aborted: {r.aborted}")
         return r.steps_done / r.wall_s, r.steps_done
@@ -181,10 +182,12 @@ def bench_lockstep(scenario_ref: str | None = None, duration_s: float = 0.5, rep
     sc = load_scenario(scenario_ref)
     n = int(round(duration_s / sc.dt))
     rows = {"bare rclpy lock-step (same topology, messages, executor)": [],
-            "node set, one process": [], "node set, one process per node": [], "monolithic runner (no ROS)": []}
+            "node set, one process (intra-process bus)": [], "node set, one process (DDS)": [],
+            "node set, one process per node": [], "monolithic runner (no ROS)": []}
     for _ in range(repeats):
         rows["bare rclpy lock-step (same topology, messages, executor)"].append(bare_lockstep(build_model(sc, duration_s), n))
-        rows["node set, one process"].append(node_set_rate(sc, "one", duration_s)[0])
+        rows["node set, one process (intra-process bus)"].append(node_set_rate(sc, "one", duration_s, "intra")[0])
+        rows["node set, one process (DDS)"].append(node_set_rate(sc, "one", duration_s, "dds")[0])
         rows["node set, one process per node"].append(node_set_rate(sc, "per-node", duration_s)[0])
         rows["monolithic runner (no ROS)"].append(monolithic_rate(sc, duration_s))
     med = {k: sorted(v)[len(v) // 2] for k, v in rows.items()}
