@@ -102,3 +102,51 @@ def test_the_scenario_names_a_bad_compression():
     raw["logging"]["bag_compression"] = "gzip"
     with pytest.raises(ScenarioError, match="bag_compression.*gzip.*one of lz4, zstd, none"):
         scenario_from(raw)
+
+
+@pytest.mark.parametrize("compression", ["lz4", "zstd", ""])
+def test_the_lean_writer_reads_back_as_the_mcap_library_writer_does(tmp_path, compression):
+    """Same schemas, channels, messages (order, times, bytes), statistics and chunking as ``mcap.writer.Writer``
+    given the same input, read back by the mcap library with its CRC checks on."""
+    import io
+
+    from mcap.reader import SeekingReader
+    from mcap.writer import CompressionType, Writer
+
+    from ttb_nodes.mcap_writer import McapWriter
+
+    rng = np.random.default_rng(3)
+    payloads = [bytes(rng.integers(0, 256, size=int(n), dtype=np.uint8)) for n in rng.integers(0, 3000, size=400)]
+    kind = {"lz4": CompressionType.LZ4, "zstd": CompressionType.ZSTD, "": CompressionType.NONE}[compression]
+    files = {}
+    for name, make in (("ours", lambda f: McapWriter(f, chunk_size=32 * 1024, compression=compression)),
+                       ("mcap", lambda f: Writer(f, chunk_size=32 * 1024, compression=kind))):
+        f = io.BytesIO()
+        w = make(f)
+        w.start(profile="ros2", library="ttb")
+        s1 = w.register_schema("ttb_msgs/msg/Step", "ros2msg", b"uint64 step\n")
+        s2 = w.register_schema("ttb_msgs/msg/Ack", "ros2msg", b"uint64 step\nstring node\n")
+        chans = [w.register_channel(t, "cdr", s, {"offered_qos_profiles": "q"})
+                 for t, s in (("/a", s1), ("/b", s2), ("/c", s1))]
+        for k, data in enumerate(payloads):
+            t = 1000 * (k // 3) + (7 if k % 5 == 0 else 0)           # repeated and slightly unordered times
+            w.add_message(chans[k % 3], log_time=t, data=data, publish_time=t + 1)
+        w.finish()
+        files[name] = f.getvalue()
+    read = {}
+    for name, data in files.items():
+        r = SeekingReader(io.BytesIO(data), validate_crcs=True)
+        summ = r.get_summary()
+        st = summ.statistics
+        read[name] = dict(
+            schemas=sorted((s.name, s.encoding, s.data) for s in summ.schemas.values()),
+            channels=sorted((c.topic, c.message_encoding, c.metadata, summ.schemas[c.schema_id].name)
+                            for c in summ.channels.values()),
+            stats=(st.message_count, st.schema_count, st.channel_count, st.chunk_count, st.message_start_time,
+                   st.message_end_time, sorted(st.channel_message_counts.values())),
+            # (the library also puts the schema and channel records into its first chunk: sizes differ there)
+            chunks=[(c.message_start_time, c.message_end_time, c.compression) for c in summ.chunk_indexes],
+            in_order=[(c.topic, m.log_time, m.publish_time, m.data) for _, c, m in r.iter_messages(log_time_order=False)],
+            by_time=[(c.topic, m.log_time, m.data) for _, c, m in r.iter_messages(log_time_order=True)])
+    assert read["ours"] == read["mcap"]
+    assert len(read["ours"]["chunks"]) > 3 and read["ours"]["stats"][0] == 400

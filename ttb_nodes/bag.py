@@ -7,7 +7,9 @@ What rosbag2 (Jazzy, metadata version 9) and the ``rosbags`` reader need, and wh
   message's sim-time stamp [ns].
 - ``metadata.yaml`` with the counts per topic. The channel metadata ``offered_qos_profiles`` and the one in
   metadata.yaml are the same text: a mismatch makes ``rosbags`` return no messages, silently.
-Messages are written as the raw CDR bytes received (no re-serialisation).
+Messages are written as the raw CDR bytes received (no re-serialisation), by ``ttb_nodes.mcap_writer`` (a lean
+writer of the same file structure the ``mcap`` library writes, about 5x faster per message; the library still
+reads and validates the bags).
 """
 from __future__ import annotations
 
@@ -16,7 +18,8 @@ import sys
 from pathlib import Path
 
 import yaml
-from mcap.writer import CompressionType, Writer
+
+from .mcap_writer import McapWriter
 
 PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16", "int32", "uint32",
               "int64", "uint64", "string", "wstring"}
@@ -25,7 +28,7 @@ SEPARATOR = "=" * 80
 
 # chunk compression: lz4 compresses our float-heavy CDR 1.5:1 at about a quarter of zstd's (level 3) cost per
 # step, zstd 1.9:1 (measured on a paper-new bag: 29 against 112 us of compression per 0.1 ms step)
-COMPRESSION = {"lz4": CompressionType.LZ4, "zstd": CompressionType.ZSTD, "none": CompressionType.NONE}
+COMPRESSION = {"lz4": "lz4", "zstd": "zstd", "none": ""}       # bag_compression -> MCAP chunk compression
 
 
 class BagExistsError(FileExistsError):
@@ -106,7 +109,7 @@ class Rosbag2Writer:
         self.dir.mkdir(parents=True, exist_ok=True)
         self.mcap_path = self.dir / f"{self.dir.name}_0.mcap"
         self._file = open(self.mcap_path, "wb")
-        self._w = Writer(self._file, chunk_size=chunk_size, compression=COMPRESSION[compression])
+        self._w = McapWriter(self._file, chunk_size=chunk_size, compression=COMPRESSION[compression])
         self._w.start(profile="ros2", library="ttb")
         self.topics = dict(topics)
         self.counts = {t: 0 for t in topics}
