@@ -45,12 +45,18 @@ def scenario_from(raw: dict, base: Path | None = None):
     return validate(raw, "test-scenario", base or QUICK.parent)
 
 
+def entering_span_raw(duration_s: float = 0.06) -> dict:
+    """The quick model with the car about to enter the span (its front wheelsets get on it within 0.06 s)."""
+    raw = quick_raw()
+    raw["vehicle"]["front_x_m"] = -0.5
+    raw["duration_s"] = duration_s
+    return raw
+
+
 @pytest.fixture
 def short_scenario():
     """The quick model with the car about to enter the span: 600 steps, the front wheelsets on it."""
-    raw = quick_raw()
-    raw["vehicle"]["front_x_m"] = -0.5
-    raw["duration_s"] = 0.06
+    raw = entering_span_raw()
     raw["logging"]["deadline_s"] = 5.0
     return scenario_from(raw)
 

@@ -6,15 +6,14 @@ from collections import defaultdict
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
 
-from conftest import quick_raw, scenario_from
+from conftest import entering_span_raw, quick_raw, scenario_from
 from ttb_core.cosim.model import build_model
 from ttb_core.cosim.runner import T_ACK, T_CONTROL, T_FORCES, run_monolithic
 from ttb_msgs.msg import Control
-from ttb_nodes.bag import mcap_file
+from ttb_nodes.bag import mcap_file, read_recording
 from ttb_nodes.intra import BusPublisher, IntraProcess
 from ttb_nodes.launcher import run_node_set
 from test_node_set import assert_recordings_equal
-from ttb_nodes.bag import read_recording
 
 
 def raw_bag(bag) -> dict[str, list[bytes]]:
@@ -82,10 +81,7 @@ def test_a_bus_publisher_hands_dds_only_what_has_subscribers_there(dds_subscribe
 # the node set on the bus and through DDS -----------------------------------------------------------------
 @pytest.fixture(scope="module")
 def both_deliveries(tmp_path_factory):
-    raw = quick_raw()
-    raw["vehicle"]["front_x_m"] = -0.5
-    raw["duration_s"] = 0.03
-    sc = scenario_from(raw)
+    sc = scenario_from(entering_span_raw(0.03))
     d = tmp_path_factory.mktemp("deliveries")
     runs = {k: run_node_set(sc, out=d / k, rerun="none", domain_id=40 + i, delivery=k)
             for i, k in enumerate(("intra", "dds"))}

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import quick_raw, scenario_from
+from conftest import entering_span_raw, quick_raw, scenario_from
 from ttb_core.cosim.model import build_model
 from ttb_core.cosim.runner import (DATA_TOPICS, T_ACK, T_CLOCK, T_CONTROL, T_EVENTS, T_STEP, T_WHEELSETS,
                                    run_monolithic)
@@ -36,10 +36,7 @@ def assert_recordings_equal(a, b):
 @pytest.fixture(scope="module")
 def one_process_run(tmp_path_factory):
     """One node-set run of the short scenario, shared by the bag tests."""
-    raw = quick_raw()
-    raw["vehicle"]["front_x_m"] = -0.5
-    raw["duration_s"] = 0.06
-    sc = scenario_from(raw)
+    sc = scenario_from(entering_span_raw())
     out = tmp_path_factory.mktemp("runs") / "one"
     r = run_node_set(sc, out=out, processes="one", rerun="save", domain_id=31)
     return sc, r
