@@ -64,7 +64,3 @@ def monitor_to_msg(mon: core.Monitor, dt_ns: int, out: ttb.Monitor | None = None
 def event_to_msg(e: core.Event, dt_ns: int) -> ttb.Event:
     return ttb.Event(step=e.step, stamp=stamp(e.step, dt_ns), severity=e.severity, source=e.source,
                      code=e.code, index=e.index, text=e.text)
-
-
-def ack(step: int, dt_ns: int, node: str, events: int = 0) -> ttb.Ack:
-    return ttb.Ack(step=step, stamp=stamp(step, dt_ns), events=events, node=node)
